@@ -1,0 +1,203 @@
+"""Drive cycles: the bundled standard cycles, the user's CSV traces, and the time grid both
+engines run on.
+
+A cycle CSV has a header row and one row per sample: ``time_s`` (strictly increasing, from any
+start), exactly one speed column of ``speed_kmh``, ``speed_mps`` or ``speed_mph`` (>= 0), and
+optionally ``grade_pct`` (rise over run in percent, positive uphill). Lines starting with ``#``
+are comments.
+"""
+
+from __future__ import annotations
+
+import csv
+import difflib
+import hashlib
+import io
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from evcli import units
+from evcli.errors import CycleError
+from evcli.resources import bundled_dir
+
+SPEED_COLUMNS = {"speed_kmh": units.kmh_to_mps, "speed_mps": lambda v: v, "speed_mph": units.mph_to_mps}
+KNOWN_COLUMNS = ["time_s", *SPEED_COLUMNS, "grade_pct"]
+ALIASES = {"wltp": "wltc_class3b", "wltc": "wltc_class3b"}
+MAX_ABS_GRADE_PCT = 100.0  # 45 degrees: anything steeper is not a road
+
+
+@dataclass(frozen=True)
+class DriveCycle:
+    """A speed (and grade) schedule against time  [s, m/s, -]."""
+
+    name: str
+    time_s: np.ndarray
+    speed_mps: np.ndarray
+    grade_frac: np.ndarray
+
+    @property
+    def duration_s(self) -> float:
+        return float(self.time_s[-1] - self.time_s[0])
+
+    @property
+    def distance_m(self) -> float:
+        """Trapezoidal distance of the schedule  [m]."""
+        return float(np.trapezoid(self.speed_mps, self.time_s))
+
+    @property
+    def has_grade(self) -> bool:
+        return bool(np.any(self.grade_frac != 0.0))
+
+    def content_hash(self) -> str:
+        """SHA-256 of the schedule's numbers (time, speed, grade), independent of file layout."""
+        digest = hashlib.sha256()
+        for array in (self.time_s, self.speed_mps, self.grade_frac):
+            digest.update(np.ascontiguousarray(array, dtype="<f8").tobytes())
+        return digest.hexdigest()
+
+    def uniform_step_s(self) -> float | None:
+        """The sample step if the samples are evenly spaced (within 1 microsecond), else None  [s]."""
+        steps = np.diff(self.time_s)
+        if steps.size and float(steps.max() - steps.min()) <= 1e-6:
+            return float(steps.mean())
+        return None
+
+    def on_grid(self, time_step_s: float) -> CycleGrid:
+        """The schedule resampled (linear interpolation) on a uniform grid of about ``time_step_s``.
+
+        The step is shortened so that a whole number of steps spans the cycle exactly.
+        """
+        duration_s = self.duration_s
+        steps = max(int(np.ceil(duration_s / time_step_s - 1e-9)), 1)
+        dt_s = duration_s / steps if duration_s > 0 else time_step_s
+        time_s = self.time_s[0] + dt_s * np.arange(steps + 1)
+        speed_mps = np.interp(time_s, self.time_s, self.speed_mps)
+        grade_frac = np.interp(time_s, self.time_s, self.grade_frac)
+        return CycleGrid(self, time_s, dt_s, speed_mps, grade_frac)
+
+
+@dataclass(frozen=True)
+class CycleGrid:
+    """A cycle on the engines' uniform time grid: row 0 is the start, row k ends step k."""
+
+    cycle: DriveCycle
+    time_s: np.ndarray
+    time_step_s: float
+    speed_mps: np.ndarray
+    grade_frac: np.ndarray
+
+    @property
+    def steps(self) -> int:
+        return int(self.time_s.shape[0] - 1)
+
+    @property
+    def distance_m(self) -> np.ndarray:
+        """Distance along the schedule at each grid time (trapezoidal)  [m]."""
+        step_m = 0.5 * (self.speed_mps[1:] + self.speed_mps[:-1]) * self.time_step_s
+        return np.concatenate(([0.0], np.cumsum(step_m)))
+
+
+def bundled_cycle_names() -> list[str]:
+    """Names of the bundled cycles (file stems), sorted."""
+    return sorted(p.stem for p in bundled_dir("cycles").glob("*.csv"))
+
+
+def resolve_cycle(name_or_path: str) -> DriveCycle:
+    """A bundled cycle by name (or alias), or a user's CSV by path."""
+    key = name_or_path.strip().lower()
+    key = ALIASES.get(key, key)
+    names = bundled_cycle_names()
+    if key in names:
+        return load_cycle_csv(bundled_dir("cycles") / f"{key}.csv", name=key)
+    path = Path(name_or_path)
+    if path.suffix.lower() == ".csv" or path.exists() or "/" in name_or_path:
+        return load_cycle_csv(path)
+    close = difflib.get_close_matches(key, names + list(ALIASES), n=1, cutoff=0.5)
+    hint = f"; did you mean '{close[0]}'?" if close else ""
+    raise CycleError(f"unknown cycle '{name_or_path}'{hint} (bundled: {', '.join(names)}; or give a CSV path)")
+
+
+def load_cycle_csv(path: Path | str, name: str | None = None) -> DriveCycle:
+    """Read and validate a cycle CSV (format in the module docstring); errors name file and row."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8-sig")
+    except FileNotFoundError:
+        raise CycleError(f"{path}: cycle file not found") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise CycleError(f"{path}: cannot read cycle ({exc})") from None
+    rows = [
+        (number, row)
+        for number, row in enumerate(csv.reader(io.StringIO(text)), start=1)
+        if row and not row[0].lstrip().startswith("#")
+    ]
+    if not rows:
+        raise CycleError(f"{path}: empty file; expected a header with time_s and a speed column")
+    header_line, header = rows[0]
+    columns = [cell.strip() for cell in header]
+    _check_header(path, header_line, columns)
+    speed_column = next(c for c in columns if c in SPEED_COLUMNS)
+    body = rows[1:]
+    if not body:
+        raise CycleError(f"{path}: no data rows after the header")
+    data = {c: np.empty(len(body)) for c in ("time_s", speed_column, "grade_pct") if c in columns}
+    index = {c: columns.index(c) for c in data}
+    for i, (line, row) in enumerate(body):
+        if len(row) != len(columns):
+            raise CycleError(f"{path}: row {line}: expected {len(columns)} values, got {len(row)}")
+        for column, j in index.items():
+            data[column][i] = _parse_number(path, line, column, row[j])
+    time_s = data["time_s"]
+    speed_raw = data[speed_column]
+    grade_pct = data.get("grade_pct", np.zeros_like(time_s))
+    steps = np.diff(time_s)
+    if np.any(steps <= 0):
+        bad = int(np.argmax(steps <= 0)) + 1
+        raise CycleError(
+            f"{path}: row {body[bad][0]}: time_s must increase (got {time_s[bad]:g} after {time_s[bad - 1]:g})"
+        )
+    if np.any(speed_raw < 0):
+        bad = int(np.argmax(speed_raw < 0))
+        raise CycleError(f"{path}: row {body[bad][0]}: {speed_column} must be >= 0 (got {speed_raw[bad]:g})")
+    if np.any(np.abs(grade_pct) > MAX_ABS_GRADE_PCT):
+        bad = int(np.argmax(np.abs(grade_pct) > MAX_ABS_GRADE_PCT))
+        raise CycleError(
+            f"{path}: row {body[bad][0]}: grade_pct must lie in [-{MAX_ABS_GRADE_PCT:g}, {MAX_ABS_GRADE_PCT:g}] "
+            f"(got {grade_pct[bad]:g})"
+        )
+    speed_mps = np.asarray(SPEED_COLUMNS[speed_column](speed_raw), dtype=float)
+    return DriveCycle(name or path.stem, time_s, speed_mps, units.pct_to_frac(grade_pct))
+
+
+def _check_header(path: Path, line: int, columns: list[str]) -> None:
+    for column in columns:
+        if column not in KNOWN_COLUMNS:
+            close = difflib.get_close_matches(column, KNOWN_COLUMNS, n=1)
+            hint = f"; did you mean '{close[0]}'?" if close else ""
+            raise CycleError(
+                f"{path}: row {line}: unknown column '{column}'{hint} (expected time_s, one of "
+                f"{', '.join(SPEED_COLUMNS)}, optional grade_pct)"
+            )
+    if "time_s" not in columns:
+        raise CycleError(f"{path}: row {line}: missing column 'time_s' (header is {','.join(columns)})")
+    speeds = [c for c in columns if c in SPEED_COLUMNS]
+    if len(speeds) != 1:
+        found = ", ".join(speeds) if speeds else "none"
+        raise CycleError(
+            f"{path}: row {line}: expected exactly one speed column of {', '.join(SPEED_COLUMNS)} (found {found})"
+        )
+    duplicates = {c for c in columns if columns.count(c) > 1}
+    if duplicates:
+        raise CycleError(f"{path}: row {line}: duplicate column '{sorted(duplicates)[0]}'")
+
+
+def _parse_number(path: Path, line: int, column: str, cell: str) -> float:
+    try:
+        value = float(cell)
+    except ValueError:
+        raise CycleError(f"{path}: row {line}: {column}: expected a number (got {cell.strip()!r})") from None
+    if not np.isfinite(value):
+        raise CycleError(f"{path}: row {line}: {column}: expected a finite number (got {cell.strip()!r})")
+    return value

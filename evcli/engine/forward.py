@@ -1,0 +1,147 @@
+"""Forward (closed-loop) engine: a driver works the pedal, the powertrain answers within its
+limits, and the speed follows from the net force.
+
+The loop advances all N vehicles of a batch together, one time step at a time (the target speed
+interpolated on the grid). Each step: the PID driver (paper eq. 1) sets the pedal u; u > 0 asks
+u x the traction torque limit at the current speed, u < 0 asks u x the full-brake force (regen
+first, friction for the rest, which does not change the total force); the road loads (eqs.
+18-20) are taken at the current speed and the grade at the distance travelled; the acceleration
+integrates the speed, which never goes below zero. Powers, losses and SOC are then evaluated
+over the recorded steps with the same powertrain functions the backward engine uses. A battery
+that reaches its SOC floor is latched off from that step on, and that vehicle's loop is re-run.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from evcli.control.pid import PidDriver
+from evcli.cycles import CycleGrid
+from evcli.engine.backward import schedule_request_n
+from evcli.engine.parallel import in_parallel
+from evcli.engine.trace import StepInputs, equivalent_pedal_frac, road_loads
+from evcli.physics import motor, transmission
+from evcli.physics.powertrain import traction_torque_limit_nm
+from evcli.physics.vehicle import VehicleParams
+
+FEEDFORWARD_CHUNK = 16  # vehicles whose feed-forward is computed together
+SPEED_HEADROOM_MPS = 10.0  # above the cycle's top speed, for the check that the battery limit cannot bind
+
+
+def feedforward_pedal_frac(vehicle: VehicleParams, grid: CycleGrid) -> np.ndarray:
+    """Pedal that the schedule's own demand needs on each step (the backward request as a pedal),
+    zero for vehicles whose driver has feed-forward off  [-], shape (steps, N)."""
+    pedal = np.empty((grid.steps, vehicle.count))
+
+    def fill(first: int) -> None:
+        chunk = slice(first, first + FEEDFORWARD_CHUNK)
+        part = vehicle.take(chunk)
+        _, _, mean, *_, request = schedule_request_n(part, grid)
+        wanted_nm = transmission.motor_torque_from_wheel_force_nm(
+            request, part.gear_ratio, part.wheel_radius_m, part.transmission_efficiency
+        )
+        limit_nm = traction_torque_limit_nm(mean, part, True)
+        pedal[:, chunk] = equivalent_pedal_frac(request, wanted_nm, limit_nm, part) * part.feedforward
+
+    in_parallel(fill, range(0, vehicle.count, FEEDFORWARD_CHUNK))  # chunks keep temporaries in cache
+    return pedal
+
+
+def battery_can_limit_traction(vehicle: VehicleParams, top_speed_mps: float) -> bool:
+    """True if, anywhere up to ``top_speed_mps``, the battery's power (eq. 15) caps the motor's
+    torque envelope for some vehicle; if not, the loop may use the envelope alone, exactly."""
+    speed_mps = np.linspace(0.0, top_speed_mps, 512)[:, None]
+    limit_nm = traction_torque_limit_nm(speed_mps, vehicle, True)
+    speed_rad_s = transmission.motor_speed_rad_s(speed_mps, vehicle.gear_ratio, vehicle.wheel_radius_m)
+    envelope_nm = motor.torque_limit_nm(speed_rad_s, vehicle.max_torque_nm, vehicle.max_power_w)
+    return bool(np.any(limit_nm < envelope_nm))
+
+
+def forward_steps(vehicle: VehicleParams, grid: CycleGrid, latch_step=None) -> StepInputs:
+    """The forward engine's steps for N vehicles, shape (steps, N): the closed loop, run.
+
+    ``latch_step`` (N,) is the first step on which each battery may no longer discharge (its SOC
+    floor was reached); ``None`` means never.
+    """
+    latch = np.full(vehicle.count, grid.steps + 1) if latch_step is None else np.asarray(latch_step)
+    feedforward = feedforward_pedal_frac(vehicle, grid)
+    n, steps, dt_s = vehicle.count, grid.steps, grid.time_step_s
+    target = grid.speed_mps
+    driver = PidDriver.start(vehicle.kp_per_mps, vehicle.ki_per_m, vehicle.kd_s_per_m, dt_s)
+    battery_binds = battery_can_limit_traction(vehicle, float(target.max()) + SPEED_HEADROOM_MPS)
+    any_latched = bool(np.any(latch <= steps))
+    has_grade = grid.cycle.has_grade
+    schedule_distance_m = grid.distance_m
+
+    # loop invariants, as (N,) arrays: array-array ufuncs are the cheapest numpy operations
+    drive_n_per_nm = vehicle.gear_ratio * vehicle.transmission_efficiency / vehicle.wheel_radius_m
+    rad_s_per_mps = vehicle.gear_ratio / vehicle.wheel_radius_m
+    inv_mass = 1.0 / vehicle.equivalent_mass_kg
+    aero_n_per_v2 = 0.5 * vehicle.air_density_kg_m3 * vehicle.drag_coefficient * vehicle.frontal_area_m2
+    rolling_flat_n = road_loads(np.zeros(n), np.zeros(n), True, vehicle)[1]
+    brake_n = vehicle.max_brake_force_n
+    dt_n = np.full(n, dt_s)
+    half_dt_n = 0.5 * dt_n
+    zero = np.zeros(n)
+    min_speed_mps = np.full(n, motor.MIN_SPEED_FOR_POWER_LIMIT_RAD_S) / rad_s_per_mps
+    max_drive_n = vehicle.max_torque_nm * drive_n_per_nm
+    max_drive_w = vehicle.max_power_w * vehicle.transmission_efficiency
+
+    # per-step records, touched once up front so that the loop's row writes stay cheap
+    speed = np.zeros((steps + 1, n))
+    pedal, request, accel, mean, grade = (np.zeros((steps, n)) for _ in range(5))
+    for record in (speed, pedal, request, accel, mean, grade):
+        record.fill(0.0)
+    speed[0] = target[0]
+    distance_m = np.zeros(n)
+    v = speed[0].copy()
+    for k in range(steps):
+        u = driver.pedal(target[k] - v, feedforward[k])
+        if battery_binds or any_latched:
+            limit_nm = traction_torque_limit_nm(v, vehicle, (k < latch) if any_latched else True)
+            drive_limit_n = limit_nm * drive_n_per_nm
+        else:  # motor.torque_limit_nm (eqs. 9-10) through eq. (11), as a wheel force: min(T G eta/r, P eta/v)
+            drive_limit_n = np.minimum(max_drive_n, max_drive_w / np.maximum(v, min_speed_mps))
+        force_n = np.maximum(u, zero) * drive_limit_n + np.minimum(u, zero) * brake_n
+        if has_grade:
+            grade_frac = np.interp(distance_m, schedule_distance_m, grid.grade_frac)
+            grade[k] = grade_frac
+            _, rolling_n, grade_n = road_loads(v, grade_frac, True, vehicle)
+            resist_n = aero_n_per_v2 * v * v + rolling_n + grade_n
+        else:
+            resist_n = aero_n_per_v2 * v * v + rolling_flat_n
+        a = (force_n - resist_n) * inv_mass
+        v_next = v + a * dt_n
+        if v_next[v_next.argmin()] < 0.0:  # stops within the step: the brakes hold it, no rolling back
+            stop_m = v * v / (2.0 * np.maximum(-a, 1e-12))
+            step_m = np.where(v_next < 0.0, stop_m, (v + v_next) * half_dt_n)
+            v_next = np.maximum(v_next, zero)
+        else:
+            step_m = (v + v_next) * half_dt_n
+        pedal[k] = u
+        request[k] = force_n
+        accel[k] = a
+        mean[k] = step_m
+        speed[k + 1] = v_next
+        if has_grade:
+            distance_m = distance_m + step_m
+        v = v_next
+
+    mean /= dt_s
+    start = speed[:-1]
+    can_discharge = np.arange(steps)[:, None] < latch[None, :]
+    inputs = StepInputs(
+        start_speed_mps=start,
+        end_speed_mps=speed[1:],
+        mean_speed_mps=mean,
+        acceleration_mps2=accel,
+        aero_force_n=None,
+        rolling_force_n=None,
+        grade_force_n=None,
+        grade_frac=grade,
+        request_force_n=request,
+        limit_speed_mps=start,
+        pedal_command_frac=pedal,
+        can_discharge=can_discharge,
+    )
+    return inputs

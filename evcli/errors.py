@@ -1,0 +1,26 @@
+"""evsim's own errors. Each maps to an exit code; the CLI prints the message as one line.
+
+Exit codes follow ruff: 0 all fine, 1 a run finished but a check failed, 2 bad input or options.
+"""
+
+
+class EvsimError(Exception):
+    """Base of every error evsim reports to the user (exit code 2, no traceback)."""
+
+    exit_code = 2
+
+
+class ConfigError(EvsimError):
+    """A vehicle spec that cannot be read or does not validate."""
+
+
+class CycleError(EvsimError):
+    """A drive cycle that cannot be found, read or validated."""
+
+
+class OutputError(EvsimError):
+    """An output folder that cannot be written or would overwrite something unexpected."""
+
+
+class SimulationError(EvsimError):
+    """A simulation that cannot be set up (e.g. a batch with mixed time steps)."""

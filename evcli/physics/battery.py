@@ -1,0 +1,38 @@
+"""Battery as an open-circuit voltage behind an internal resistance, paper eqs. (15)-(17).
+
+Power and current are positive when discharging. The open-circuit voltage is constant (Table 1
+gives one value and the paper no SOC curve).
+"""
+
+import numpy as np
+
+
+def max_discharge_power_w(open_circuit_voltage_v, min_voltage_v, internal_resistance_ohm):
+    """Largest terminal power at the minimum voltage, paper eq. (15): V_min (V_oc - V_min) / R  [W]."""
+    return min_voltage_v * (open_circuit_voltage_v - min_voltage_v) / internal_resistance_ohm
+
+
+def current_a(terminal_power_w, open_circuit_voltage_v, internal_resistance_ohm):
+    """Current for a terminal power, paper eq. (16): (V_oc - sqrt(V_oc^2 - 4 R P)) / (2 R)  [A].
+
+    Written in the cancellation-free form 2 P / (V_oc + sqrt(V_oc^2 - 4 R P)); callers keep P
+    within eq. (15), which keeps the root real.
+    """
+    root_v = np.sqrt(np.maximum(open_circuit_voltage_v**2 - 4.0 * internal_resistance_ohm * terminal_power_w, 0.0))
+    return 2.0 * terminal_power_w / (open_circuit_voltage_v + root_v)
+
+
+def terminal_voltage_v(current_a_, open_circuit_voltage_v, internal_resistance_ohm):
+    """Terminal voltage V = V_oc - I R  [V]."""
+    return open_circuit_voltage_v - current_a_ * internal_resistance_ohm
+
+
+def resistive_loss_w(current_a_, internal_resistance_ohm):
+    """Heat in the internal resistance, I^2 R  [W]."""
+    return current_a_**2 * internal_resistance_ohm
+
+
+def soc_frac(initial_soc_frac, charge_used_as, capacity_ah):
+    """State of charge by charge counting, paper eq. (17): (Ah_max - Ah_used) / Ah_max, offset by
+    the initial SOC  [-]. ``charge_used_as`` is the charge drawn since the start [A s]."""
+    return initial_soc_frac - charge_used_as / (capacity_ah * 3600.0)

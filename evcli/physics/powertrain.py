@@ -1,0 +1,116 @@
+"""The powertrain shared by both engines: how a wheel-force request is met, and what it costs.
+
+``split_wheel_force`` decides, within every limit, the motor torque and the friction-brake force
+for a requested wheel force; ``powertrain_flows`` turns those into every power of the chain from
+wheel to battery. The backward engine calls them with the cycle's demand, the forward engine with
+its driver's pedal; neither has its own copy. Positive = propulsion / discharge.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from evcli.physics import battery, brakes, motor, transmission
+from evcli.physics.vehicle import VehicleParams
+
+
+@dataclass(frozen=True)
+class ForceSplit:
+    """How a wheel-force request is met  [N, N m]."""
+
+    wanted_torque_nm: np.ndarray  # the motor torque the request would take, before any limit
+    traction_limit_nm: np.ndarray  # the motoring torque limit at the limit speed
+    motor_torque_nm: np.ndarray
+    motor_wheel_force_n: np.ndarray  # what the motor puts on the road through the transmission
+    friction_brake_force_n: np.ndarray  # >= 0, opposing motion
+    shortfall_force_n: np.ndarray  # >= 0: traction requested but not delivered
+
+
+def traction_torque_limit_nm(speed_mps, vehicle: VehicleParams, can_discharge):
+    """Largest motoring torque at a speed: motor envelope (eqs. 9-10) and battery power (eq. 15)  [N m].
+
+    The battery's limit leaves room for the auxiliary load first. ``can_discharge`` (bool) is False
+    for a vehicle whose battery has reached its SOC floor: it then delivers no torque.
+    """
+    speed_rad_s = transmission.motor_speed_rad_s(speed_mps, vehicle.gear_ratio, vehicle.wheel_radius_m)
+    envelope_nm = motor.torque_limit_nm(speed_rad_s, vehicle.max_torque_nm, vehicle.max_power_w)
+    dc_budget_w = np.maximum(vehicle.max_discharge_power_w - vehicle.aux_power_w, 0.0)
+    ac_budget_w = motor.inverter_ac_power_w(dc_budget_w, vehicle.inverter_efficiency)
+    battery_nm = motor.torque_for_electrical_power_nm(ac_budget_w, speed_rad_s, *vehicle.motor_loss_coeffs())
+    return np.where(can_discharge, np.maximum(np.minimum(envelope_nm, battery_nm), 0.0), 0.0)
+
+
+def regen_torque_limit_nm(speed_mps, vehicle: VehicleParams, can_charge):
+    """Largest regenerating torque magnitude at a speed: motor envelope x low-speed fade, and the
+    battery's charge acceptance (the aux load is fed first)  [N m], returned as a value >= 0."""
+    speed_rad_s = transmission.motor_speed_rad_s(speed_mps, vehicle.gear_ratio, vehicle.wheel_radius_m)
+    envelope_nm = motor.torque_limit_nm(speed_rad_s, vehicle.max_torque_nm, vehicle.max_power_w)
+    fade = brakes.regen_fade_factor(speed_mps, vehicle.regen_fade_zero_speed_mps, vehicle.regen_fade_full_speed_mps)
+    charge_w = np.where(can_charge, vehicle.max_charge_power_w, 0.0)
+    dc_floor_w = -(charge_w + vehicle.aux_power_w)
+    ac_floor_w = motor.inverter_ac_power_w(dc_floor_w, vehicle.inverter_efficiency)
+    battery_nm = -motor.torque_for_electrical_power_nm(ac_floor_w, speed_rad_s, *vehicle.motor_loss_coeffs())
+    return np.maximum(np.minimum(envelope_nm * fade, battery_nm), 0.0)
+
+
+def split_wheel_force(request_n, limit_speed_mps, vehicle: VehicleParams, can_discharge, can_charge) -> ForceSplit:
+    """Meet a wheel-force request: motor first within its limits; friction brakes for the rest of
+    a braking request; a traction request beyond the limits is a shortfall  [N].
+
+    ``limit_speed_mps`` is the speed at which the torque limits are read (the forward engine's
+    current speed, the backward engine's mean speed over the step).
+    """
+    wanted_nm = transmission.motor_torque_from_wheel_force_nm(
+        request_n, vehicle.gear_ratio, vehicle.wheel_radius_m, vehicle.transmission_efficiency
+    )
+    traction_nm = traction_torque_limit_nm(limit_speed_mps, vehicle, can_discharge)
+    drive_nm = np.minimum(wanted_nm, traction_nm)
+    regen_nm = np.maximum(wanted_nm, -regen_torque_limit_nm(limit_speed_mps, vehicle, can_charge))
+    torque_nm = np.where(request_n >= 0.0, drive_nm, regen_nm)
+    motor_force_n = transmission.wheel_force_from_motor_torque_n(
+        torque_nm, vehicle.gear_ratio, vehicle.wheel_radius_m, vehicle.transmission_efficiency
+    )
+    friction_n = np.where(request_n < 0.0, np.maximum(motor_force_n - request_n, 0.0), 0.0)
+    shortfall_n = np.where(request_n > 0.0, np.maximum(request_n - motor_force_n, 0.0), 0.0)
+    return ForceSplit(wanted_nm, traction_nm, torque_nm, motor_force_n, friction_n, shortfall_n)
+
+
+def powertrain_flows(split: ForceSplit, mean_speed_mps, vehicle: VehicleParams, aux_on) -> dict[str, np.ndarray]:
+    """Every power from wheel to battery for a step travelled at ``mean_speed_mps``  [W, A, V].
+
+    Loss columns are >= 0. ``aux_on`` (bool) switches the auxiliary load (off once a battery has
+    reached its SOC floor).
+    """
+    speed_rad_s = transmission.motor_speed_rad_s(mean_speed_mps, vehicle.gear_ratio, vehicle.wheel_radius_m)
+    tractive_force_n = split.motor_wheel_force_n - split.friction_brake_force_n
+    mech_w = split.motor_torque_nm * speed_rad_s
+    motor_loss_w = motor.loss_power_w(split.motor_torque_nm, speed_rad_s, *vehicle.motor_loss_coeffs())
+    ac_w = mech_w + motor_loss_w
+    dc_w = motor.inverter_dc_power_w(ac_w, vehicle.inverter_efficiency)
+    aux_w = np.where(aux_on, vehicle.aux_power_w, 0.0)
+    terminal_w = dc_w + aux_w
+    current_a = battery.current_a(terminal_w, vehicle.open_circuit_voltage_v, vehicle.internal_resistance_ohm)
+    return {
+        "tractive_force_n": tractive_force_n,
+        "wheel_power_w": tractive_force_n * mean_speed_mps,
+        "motor_speed_rad_s": speed_rad_s,
+        "motor_torque_nm": split.motor_torque_nm,
+        "motor_mech_power_w": mech_w,
+        "motor_elec_power_w": ac_w,
+        "motor_loss_w": motor_loss_w,
+        "inverter_loss_w": dc_w - ac_w,
+        "transmission_loss_w": mech_w - split.motor_wheel_force_n * mean_speed_mps,
+        "friction_brake_power_w": split.friction_brake_force_n * mean_speed_mps,
+        "regen_power_w": np.maximum(-dc_w, 0.0),
+        "aux_power_w": aux_w,
+        "battery_current_a": current_a,
+        "battery_voltage_v": battery.terminal_voltage_v(
+            current_a, vehicle.open_circuit_voltage_v, vehicle.internal_resistance_ohm
+        ),
+        "battery_power_w": terminal_w,
+        "battery_loss_w": battery.resistive_loss_w(current_a, vehicle.internal_resistance_ohm),
+        "battery_chemical_power_w": current_a * vehicle.open_circuit_voltage_v,
+        "force_shortfall_n": split.shortfall_force_n,
+    }

@@ -1,0 +1,288 @@
+"""Outputs of a run: trace CSVs, summary.json and the markdown energy report."""
+
+from __future__ import annotations
+
+import io
+import json
+import math
+
+import numpy as np
+from tabulate import tabulate
+
+from evcli import __version__, units
+from evcli.engine.summary import LOSS_COLUMNS
+from evcli.engine.trace import TRACE_COLUMNS
+from evcli.output import RUN_SCHEMA
+from evcli.runner import RunOutcome, limit_episodes
+
+# (summary key, label, unit, decimals) of the side-by-side table
+COMPARISON_ROWS = [
+    ("distance_km", "Distance", "km", 3),
+    ("duration_s", "Duration", "s", 0),
+    ("final_soc_pct", "Final SOC", "%", 2),
+    ("soc_drop_pct", "SOC drop", "% points", 3),
+    ("battery_energy_out_kwh", "Battery energy out", "kWh", 4),
+    ("battery_energy_in_kwh", "Battery energy in (charged by regen)", "kWh", 4),
+    ("regen_energy_kwh", "Regenerated energy (inverter DC side)", "kWh", 4),
+    ("net_battery_energy_kwh", "Net battery energy (SOC drop x capacity)", "kWh", 4),
+    ("net_terminal_energy_kwh", "Net energy at the battery terminals", "kWh", 4),
+    ("consumption_kwh_per_100km", "Consumption (net battery energy)", "kWh/100 km", 3),
+    ("consumption_wh_per_mi", "Consumption (net battery energy)", "Wh/mi", 1),
+    ("wheel_traction_energy_kwh", "Traction energy at the wheels", "kWh", 4),
+    ("available_braking_energy_kwh", "Available braking energy (eq. 4)", "kWh", 4),
+    ("regen_efficiency_pct", "Regen efficiency (eq. 3)", "%", 2),
+    ("motor_loss_kwh", "Motor loss (eq. 7)", "kWh", 4),
+    ("inverter_loss_kwh", "Inverter loss", "kWh", 4),
+    ("transmission_loss_kwh", "Transmission loss (eqs. 11-12)", "kWh", 4),
+    ("battery_loss_kwh", "Battery loss (I^2 R)", "kWh", 4),
+    ("friction_brake_kwh", "Friction brakes", "kWh", 4),
+    ("aux_energy_kwh", "Auxiliaries", "kWh", 4),
+    ("range_km", "Range over the usable SOC window", "km", 1),
+]
+
+LEDGER_ROWS = [
+    ("wheel_energy_kwh", "Wheel energy (net, traction minus braking)"),
+    ("friction_brake_kwh", "+ friction brakes"),
+    ("transmission_loss_kwh", "+ transmission loss"),
+    ("motor_loss_kwh", "+ motor loss"),
+    ("inverter_loss_kwh", "+ inverter loss"),
+    ("battery_loss_kwh", "+ battery loss"),
+    ("aux_energy_kwh", "+ auxiliaries"),
+]
+
+# Paper Table 2 (UDDS): label, paper value as printed, our summary key
+PAPER_TABLE_2 = [
+    ("Distance", "11.99 km", "distance_km"),
+    ("SOC at the end of the cycle", "74.3 %", "final_soc_pct"),
+    ("Energy consumed", "2209 kWh (sic)", "net_battery_energy_kwh"),
+    ("Power loss in the electric motor", "0.429 kWh", "motor_loss_kwh"),
+    ("Transmission power loss", "0.221 kWh", "transmission_loss_kwh"),
+    ("Battery power loss", "0.0324 kWh", "battery_loss_kwh"),
+]
+
+
+def _fmt(value: float, decimals: int) -> str:
+    return "n/a" if value is None or not math.isfinite(value) else f"{value:.{decimals}f}"
+
+
+def _json_number(value: float):
+    return float(value) if math.isfinite(value) else None
+
+
+def trace_csv(columns: dict[str, np.ndarray]) -> str:
+    """One vehicle's trace as CSV: the TRACE_COLUMNS header, one row per time step."""
+    table = np.column_stack([columns[name] for name in TRACE_COLUMNS])
+    buffer = io.StringIO()
+    buffer.write(",".join(TRACE_COLUMNS) + "\n")
+    np.savetxt(buffer, table, fmt="%.7g", delimiter=",")
+    return buffer.getvalue()
+
+
+def summary_document(outcome: RunOutcome) -> dict:
+    """The machine-readable summary (summary.json)."""
+    cycle = outcome.cycle
+    return {
+        "schema": RUN_SCHEMA,
+        "evsim_version": __version__,
+        "vehicle": {
+            "name": outcome.spec.name,
+            "config": outcome.config_label,
+            "config_sha256": outcome.spec.content_hash(),
+        },
+        "cycle": {
+            "name": cycle.name,
+            "sha256": cycle.content_hash(),
+            "duration_s": cycle.duration_s,
+            "distance_km": cycle.distance_m / units.M_PER_KM,
+        },
+        "time_step_s": {m: r.traces[0].grid.time_step_s for m, r in outcome.results.items()},
+        "valid": outcome.valid,
+        "problems": outcome.problems,
+        "methods": {
+            method: {key: _json_number(value) for key, value in outcome.summary(method).items()}
+            for method in outcome.results
+        },
+    }
+
+
+def summary_json(outcome: RunOutcome) -> str:
+    return json.dumps(summary_document(outcome), indent=2, sort_keys=False) + "\n"
+
+
+def report_markdown(outcome: RunOutcome) -> str:
+    """The energy report (report.md)."""
+    spec, cycle = outcome.spec, outcome.cycle
+    methods = list(outcome.results)
+    lines = [
+        f"# evsim energy report: {spec.name} on {cycle.name}",
+        "",
+        f"evsim {__version__}; config `{outcome.config_label}` (sha256 `{spec.content_hash()[:12]}`); "
+        f"cycle `{cycle.name}` (sha256 `{cycle.content_hash()[:12]}`).",
+        "",
+    ]
+    if outcome.valid:
+        lines += ["**Valid cycle result**: the vehicle followed the cycle within its limits.", ""]
+    else:
+        lines += ["**Not a valid cycle result.**", ""] + [f"- {p}" for p in outcome.problems] + [""]
+    lines += _vehicle_section(outcome) + _cycle_section(outcome) + _comparison_section(outcome, methods)
+    if "forward" in outcome.results:
+        lines += _tracking_section(outcome)
+    lines += _limits_section(outcome, methods) + _ledger_section(outcome, methods)
+    if cycle.name == "udds" and spec.name.startswith("Ford Focus Electric"):
+        lines += _paper_section(outcome, methods)
+    return "\n".join(lines).rstrip() + "\n"
+
+
+def _table(rows, headers) -> list[str]:
+    return [tabulate(rows, headers=headers, tablefmt="github", disable_numparse=True), ""]
+
+
+def _vehicle_section(outcome: RunOutcome) -> list[str]:
+    s = outcome.spec
+    rows = [
+        ("Mass", f"{s.body.mass_kg:g} kg"),
+        ("C_d x A", f"{s.road_load.drag_coefficient:g} x {s.road_load.frontal_area_m2:g} m^2"),
+        ("Rolling resistance C_r", f"{s.road_load.rolling_resistance_coefficient:g}"),
+        ("Tyre radius", f"{s.wheels.radius_m:g} m"),
+        ("Gear ratio, efficiency", f"{s.transmission.gear_ratio:g}, {s.transmission.efficiency_pct:g} %"),
+        ("Motor", f"{s.motor.max_torque_nm:g} N m, {s.motor.max_power_kw:g} kW ({s.motor.kind})"),
+        ("Battery", f"{s.battery.capacity_kwh:g} kWh, {s.battery.open_circuit_voltage_v:g} V, "
+                    f"{s.battery.internal_resistance_ohm:g} ohm"),
+        ("SOC start / window", f"{s.battery.initial_soc_pct:g} % / {s.battery.soc_min_pct:g}-{s.battery.soc_max_pct:g} %"),
+        ("Auxiliary load", f"{s.auxiliaries.power_w:g} W"),
+        ("Driver", f"PID kp {s.driver.kp_per_mps:g}, ki {s.driver.ki_per_m:g}, kd {s.driver.kd_s_per_m:g}, "
+                   f"feed-forward {'on' if s.driver.feedforward else 'off'}"),
+    ]
+    return ["## Vehicle", "", *_table(rows, ["", ""])]
+
+
+def _cycle_section(outcome: RunOutcome) -> list[str]:
+    c = outcome.cycle
+    steps = ", ".join(f"{m} {r.traces[0].grid.time_step_s:g} s" for m, r in outcome.results.items())
+    rows = [
+        ("Duration", f"{c.duration_s:g} s"),
+        ("Distance", f"{c.distance_m / units.M_PER_KM:.4f} km"),
+        ("Max / mean speed", f"{c.speed_mps.max() * units.KMH_PER_MPS:.2f} / "
+                             f"{c.distance_m / max(c.duration_s, 1e-9) * units.KMH_PER_MPS:.2f} km/h"),
+        ("Grade", "yes" if c.has_grade else "flat"),
+        ("Time steps", steps),
+    ]
+    return ["## Cycle", "", *_table(rows, ["", ""])]
+
+
+def _comparison_section(outcome: RunOutcome, methods: list[str]) -> list[str]:
+    both = len(methods) == 2
+    headers = ["Quantity", "Unit", *methods] + (["forward - backward", "difference %"] if both else [])
+    rows = []
+    for key, label, unit, decimals in COMPARISON_ROWS:
+        values = [outcome.summary(m)[key] for m in methods]
+        row = [label, unit, *(_fmt(v, decimals) for v in values)]
+        if both:
+            back, fwd = values
+            diff = fwd - back
+            rel = diff / abs(back) * 100 if math.isfinite(back) and abs(back) > 1e-12 else float("nan")
+            row += [_fmt(diff, decimals + 1), _fmt(rel, 2)]
+        rows.append(row)
+    return ["## Backward and forward side by side", "", *_table(rows, headers)]
+
+
+def _tracking_section(outcome: RunOutcome) -> list[str]:
+    s = outcome.summary("forward")
+    rows = [
+        ("RMS speed error", f"{s['speed_rms_error_kmh']:.3f} km/h"),
+        ("Largest speed error", f"{s['speed_max_error_kmh']:.3f} km/h"),
+        ("Inside the EPA band (2 mph, +/-1 s)", f"{s['epa_band_inside_pct']:.2f} % of the time"),
+        ("Outside the EPA band", f"{s['epa_band_outside_s']:.1f} s (longest excursion {s['epa_longest_excursion_s']:.1f} s)"),
+        ("Distance short of the schedule", f"{s['distance_short_km'] * 1000:.1f} m"),
+    ]
+    return ["## Forward tracking quality", "", *_table(rows, ["", ""])]
+
+
+def _limits_section(outcome: RunOutcome, methods: list[str]) -> list[str]:
+    lines = ["## Where the vehicle could not do what the cycle asks", ""]
+    any_found = False
+    for method in methods:
+        found = limit_episodes(outcome, method)
+        if not found:
+            continue
+        any_found = True
+        worst = "largest shortfall [N]" if method == "backward" else "largest speed error [km/h]"
+        scale = 1.0 if method == "backward" else units.KMH_PER_MPS
+        rows = [(f"{e.start_s:.1f}", f"{e.end_s:.1f}", f"{e.worst * scale:.1f}") for e in found]
+        lines += [f"{method} (worst first):", "", *_table(rows, ["from t [s]", "to t [s]", worst])]
+    if not any_found:
+        lines += ["Nowhere: no traction shortfall, no excursion from the EPA speed band.", ""]
+    return lines
+
+
+def _ledger_section(outcome: RunOutcome, methods: list[str]) -> list[str]:
+    rows = []
+    for key, label in LEDGER_ROWS:
+        rows.append([label, *(f"{outcome.summary(m)[key]:.6f}" for m in methods)])
+    rows.append(["= sum", *(f"{_ledger_sum(outcome.summary(m)):.6f}" for m in methods)])
+    rows.append(["Battery energy (SOC drop x capacity)", *(f"{outcome.summary(m)['net_battery_energy_kwh']:.6f}" for m in methods)])
+    rows.append(["Residual [kWh]", *(f"{outcome.summary(m)['ledger_residual_kwh']:.2e}" for m in methods)])
+    rows.append(["Residual [% of battery energy out]", *(f"{outcome.summary(m)['ledger_residual_pct']:.2e}" for m in methods)])
+    mech = []
+    for key, label in [
+        ("kinetic_change_kwh", "Kinetic energy change"),
+        ("aero_work_kwh", "+ aerodynamic drag work"),
+        ("rolling_work_kwh", "+ rolling resistance work"),
+        ("grade_work_kwh", "+ grade work"),
+        ("shortfall_energy_kwh", "- traction shortfall (not delivered)"),
+        ("mechanical_residual_kwh", "Residual against the wheel energy"),
+    ]:
+        digits = ".2e" if key == "mechanical_residual_kwh" else ".6f"
+        mech.append([label, *(f"{outcome.summary(m)[key]:{digits}}" for m in methods)])
+    return [
+        "## Energy ledger [kWh]",
+        "",
+        "Battery energy = wheel energy + every loss + auxiliaries. The battery side is the SOC drop (charge counting, "
+        "eq. 17) times the capacity at V_oc; the other side adds the trace's power columns.",
+        "",
+        *_table(rows, ["", *methods]),
+        "Where the wheel energy went (road-load work over the distance driven):",
+        "",
+        *_table(mech, ["", *methods]),
+    ]
+
+
+def _ledger_sum(s: dict) -> float:
+    return s["wheel_energy_kwh"] + sum(s[k] for k in LOSS_COLUMNS) + s["aux_energy_kwh"]
+
+
+def _paper_section(outcome: RunOutcome, methods: list[str]) -> list[str]:
+    s = {m: outcome.summary(m) for m in methods}
+    ref = s.get("forward", s[methods[0]])
+    spec = outcome.spec
+    reasons = {
+        "distance_km": "Same UDDS schedule (11.990 km); the forward driver tracks it closely.",
+        "final_soc_pct": (
+            f"Paper: 6.4 points = {0.064 * 23:.3f} kWh of 23 kWh. Ours: {ref['soc_drop_pct']:.2f} points. The paper "
+            "does not give the transmission and inverter efficiency, the aux load or regen limits; ours are the "
+            "commented assumptions of configs/focus.yaml, none tuned to this figure."
+        ),
+        "net_battery_energy_kwh": (
+            "2209 kWh cannot come from a 23 kWh battery (model-notes.md); the paper's own SOC drop gives 1.472 kWh. "
+            "We show our net battery energy."
+        ),
+        "motor_loss_kwh": (
+            f"Eq. (7) with Table 1's k_c, k_i, k_w and C = {spec.motor.constant_loss_w:g} W gives this; our inverter loss "
+            f"({ref['inverter_loss_kwh']:.3f} kWh) is kept apart. The paper's larger figure suggests its motor block "
+            "(an efficiency map, per its section 2.2.4) or a constant loss C it does not state."
+        ),
+        "transmission_loss_kwh": (
+            f"We assume eta_g = {spec.transmission.efficiency_pct:g} % (not in the paper). The paper's 0.221 kWh over "
+            f"about {ref['wheel_traction_energy_kwh'] + ref['regen_energy_kwh']:.2f} kWh through the gearbox implies "
+            "roughly 87-90 %."
+        ),
+        "battery_loss_kwh": "Same R_int = 0.1 ohm and V_oc = 350 V as the paper; the currents are close, so is the loss.",
+    }
+    rows = []
+    for label, paper, key in PAPER_TABLE_2:
+        rows.append([label, paper, *(_fmt(s[m][key], 4) for m in methods), reasons[key]])
+    return [
+        "## Against the paper's Table 2 (UDDS)",
+        "",
+        *_table(rows, ["Quantity", "Paper", *methods, "Why they differ"]),
+    ]

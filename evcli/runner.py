@@ -1,0 +1,100 @@
+"""One vehicle over one cycle with the chosen engines: the unit of work behind ``evsim run``."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from evcli.cycles import DriveCycle
+from evcli.drive_quality import epa_band_outside
+from evcli.engine.params import vehicle_params
+from evcli.engine.run import METHODS, BatchResult, cycle_grid, simulate
+from evcli.engine.summary import SHORTFALL_TOLERANCE_N
+from evcli.spec import VehicleSpec
+
+EPA_TOLERATED_EXCURSION_S = 2.0  # 40 CFR 86.115: excursions shorter than 2 s are tolerated
+
+
+@dataclass(frozen=True)
+class Episode:
+    """A stretch of the cycle where a limit was hit  [s, unit of ``worst``]."""
+
+    start_s: float
+    end_s: float
+    worst: float
+
+
+@dataclass
+class RunOutcome:
+    spec: VehicleSpec
+    config_label: str
+    cycle: DriveCycle
+    results: dict[str, BatchResult]
+    problems: list[str] = field(default_factory=list)
+
+    def summary(self, method: str) -> dict[str, float]:
+        return self.results[method].summary_of(0)
+
+    def trace(self, method: str) -> dict[str, np.ndarray]:
+        return self.results[method].trace_of(0)
+
+    @property
+    def valid(self) -> bool:
+        return not self.problems
+
+
+def run_vehicle(spec: VehicleSpec, config_label: str, cycle: DriveCycle, methods=METHODS) -> RunOutcome:
+    """Simulate one vehicle over one cycle with each method and check the result's validity."""
+    vehicle = vehicle_params([spec])
+    results = {m: simulate(m, vehicle, cycle_grid(m, cycle, spec.simulation.time_step_s)) for m in methods}
+    outcome = RunOutcome(spec, config_label, cycle, results)
+    outcome.problems = validity_problems(outcome)
+    return outcome
+
+
+def validity_problems(outcome: RunOutcome) -> list[str]:
+    """Why a run is not a valid cycle result (empty if it is)."""
+    problems = []
+    for method in outcome.results:
+        s = outcome.summary(method)
+        if s["shortfall_time_s"] > 0:
+            problems.append(
+                f"{method}: the powertrain could not deliver the cycle's demand for {s['shortfall_time_s']:.1f} s "
+                f"(largest shortfall {s['shortfall_max_n']:.0f} N, first at t = {s['first_shortfall_time_s']:.1f} s)"
+            )
+        if s["epa_longest_excursion_s"] >= EPA_TOLERATED_EXCURSION_S:
+            problems.append(
+                f"{method}: outside the EPA speed band for {s['epa_band_outside_s']:.1f} s "
+                f"(longest excursion {s['epa_longest_excursion_s']:.1f} s; {EPA_TOLERATED_EXCURSION_S:g} s is tolerated), "
+                f"{s['distance_short_km'] * 1000:.0f} m short of the schedule's distance"
+            )
+        if not np.isnan(s["soc_floor_time_s"]):
+            problems.append(
+                f"{method}: battery reached its SOC floor at t = {s['soc_floor_time_s']:.1f} s "
+                f"({s['soc_floor_distance_km']:.2f} km); the vehicle drew no more power after that"
+            )
+    return problems
+
+
+def episodes(mask: np.ndarray, time_s: np.ndarray, magnitude: np.ndarray, most: int = 5) -> list[Episode]:
+    """The ``most`` worst stretches where ``mask`` (per row) is True, worst first."""
+    found, start = [], None
+    for i, flag in enumerate(np.append(mask, False)):
+        if flag and start is None:
+            start = i
+        elif not flag and start is not None:
+            found.append(Episode(float(time_s[start]), float(time_s[i - 1]), float(np.max(magnitude[start:i]))))
+            start = None
+    return sorted(found, key=lambda e: -e.worst)[:most]
+
+
+def limit_episodes(outcome: RunOutcome, method: str) -> list[Episode]:
+    """Where the cycle was missed: shortfall stretches (backward) or EPA-band excursions (forward),
+    worst first; ``worst`` is in N for a shortfall and in m/s of speed error for a miss."""
+    trace = outcome.trace(method)
+    if method == "backward":
+        return episodes(trace["force_shortfall_n"] > SHORTFALL_TOLERANCE_N, trace["time_s"], trace["force_shortfall_n"])
+    grid = outcome.results[method].traces[0].grid
+    outside = epa_band_outside(trace["speed_mps"][:, None], grid.speed_mps, grid.time_step_s)[:, 0]
+    return episodes(outside, trace["time_s"], np.abs(trace["speed_error_mps"]))

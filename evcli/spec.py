@@ -1,0 +1,262 @@
+"""The vehicle spec: pydantic v2 models of a vehicle and its run settings, and ``load_spec``.
+
+Every field carries its unit in its name and has bounds and a description. Components are chosen
+by a ``kind:`` field so that other models (an efficiency-map motor, other drivers, coast-down
+road-load coefficients) can be added as new variants without breaking existing configs.
+"""
+
+from __future__ import annotations
+
+import difflib
+import hashlib
+import json
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from evcli.errors import ConfigError
+
+Positive = Annotated[float, Field(gt=0)]
+NonNegative = Annotated[float, Field(ge=0)]
+Percent = Annotated[float, Field(ge=0, le=100)]
+EfficiencyPct = Annotated[float, Field(gt=0, le=100)]
+
+
+class SpecModel(BaseModel):
+    """Base of every spec model: frozen, unknown keys forbidden."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+
+class BodySpec(SpecModel):
+    mass_kg: Positive = Field(le=100_000, description="Vehicle test mass (paper Table 1: m)")
+
+
+class PhysicalRoadLoadSpec(SpecModel):
+    """Road load from the physical coefficients, paper eqs. (18)-(20)."""
+
+    kind: Literal["physical"] = "physical"
+    drag_coefficient: Positive = Field(le=2.0, description="Aerodynamic drag coefficient C_d (Table 1)")
+    frontal_area_m2: Positive = Field(le=30.0, description="Frontal area A_f (Table 1)")
+    rolling_resistance_coefficient: NonNegative = Field(le=0.1, description="Rolling resistance C_r (Table 1)")
+    air_density_kg_m3: Positive = Field(le=2.0, description="Air density rho (not in the paper)")
+
+
+class WheelSpec(SpecModel):
+    radius_m: Positive = Field(le=2.0, description="Dynamic tyre radius r_d (Table 1)")
+    inertia_kg_m2: NonNegative = Field(le=100.0, description="Rotational inertia of all wheels together (not in the paper)")
+
+
+class FixedRatioTransmissionSpec(SpecModel):
+    """Single fixed reduction, paper eqs. (11)-(13)."""
+
+    kind: Literal["fixed_ratio"] = "fixed_ratio"
+    gear_ratio: Positive = Field(le=50.0, description="Overall ratio G, motor to wheel (Table 1)")
+    efficiency_pct: EfficiencyPct = Field(description="Transmission efficiency eta_g (not in the paper)")
+
+
+class LossConstantsMotorSpec(SpecModel):
+    """Motor with the loss-constants model, paper eqs. (6)-(10)."""
+
+    kind: Literal["loss_constants"] = "loss_constants"
+    max_torque_nm: Positive = Field(le=10_000, description="Peak torque T_max (Table 1)")
+    max_power_kw: Positive = Field(le=2_000, description="Peak power P_max (Table 1)")
+    copper_loss_coeff_w_per_nm2: NonNegative = Field(le=10.0, description="k_c of eq. (7) [W/(N m)^2] (Table 1)")
+    iron_loss_coeff_w_per_rad_s: NonNegative = Field(le=100.0, description="k_i of eq. (7) [W/(rad/s)] (Table 1)")
+    windage_loss_coeff_w_per_rad3_s3: NonNegative = Field(le=1.0, description="k_w of eq. (7) [W/(rad/s)^3] (Table 1)")
+    constant_loss_w: NonNegative = Field(le=10_000, description="C of eq. (7) (not in the paper)")
+    inverter_efficiency_pct: EfficiencyPct = Field(description="Inverter efficiency, constant (not in the paper)")
+    inertia_kg_m2: NonNegative = Field(le=10.0, description="Rotor inertia (not in the paper)")
+
+
+class RegenSpec(SpecModel):
+    """Regenerative braking: motor envelope, low-speed fade, battery acceptance (paper eqs. 2-4)."""
+
+    fade_zero_speed_kmh: NonNegative = Field(le=100, description="Below this speed no regeneration (not in the paper)")
+    fade_full_speed_kmh: NonNegative = Field(le=100, description="Above this speed full regeneration (not in the paper)")
+
+    @model_validator(mode="after")
+    def _fade_order(self):
+        if self.fade_full_speed_kmh < self.fade_zero_speed_kmh:
+            raise ValueError(
+                f"fade_full_speed_kmh ({self.fade_full_speed_kmh}) must be >= fade_zero_speed_kmh ({self.fade_zero_speed_kmh})"
+            )
+        return self
+
+
+class BrakeSpec(SpecModel):
+    max_deceleration_mps2: Positive = Field(le=15.0, description="Deceleration of a full brake pedal (not in the paper)")
+
+
+class InternalResistanceBatterySpec(SpecModel):
+    """Open-circuit voltage behind an internal resistance, paper eqs. (15)-(17)."""
+
+    kind: Literal["internal_resistance"] = "internal_resistance"
+    capacity_kwh: Positive = Field(le=1_000, description="Energy capacity E (Table 1), at V_oc")
+    open_circuit_voltage_v: Positive = Field(le=2_000, description="Open-circuit voltage V_oc (Table 1), constant")
+    internal_resistance_ohm: Positive = Field(le=10.0, description="Internal resistance R_int (Table 1)")
+    min_voltage_v: Positive = Field(description="Minimum terminal voltage V_ve of eq. (15) (not in the paper)")
+    max_charge_power_kw: Positive = Field(le=2_000, description="Largest charging power at the terminals (not in the paper)")
+    initial_soc_pct: Percent = Field(description="SOC at the start of the cycle (Table 1)")
+    soc_min_pct: Percent = Field(description="Bottom of the usable SOC window (paper: kept above 20 %)")
+    soc_max_pct: Percent = Field(description="Top of the usable SOC window; no charging above it (not in the paper)")
+
+    @model_validator(mode="after")
+    def _window(self):
+        if not self.soc_min_pct < self.soc_max_pct:
+            raise ValueError(f"soc_min_pct ({self.soc_min_pct}) must be < soc_max_pct ({self.soc_max_pct})")
+        if not self.soc_min_pct <= self.initial_soc_pct <= self.soc_max_pct:
+            raise ValueError(
+                f"initial_soc_pct ({self.initial_soc_pct}) must lie in the SOC window "
+                f"[{self.soc_min_pct}, {self.soc_max_pct}]"
+            )
+        if not self.open_circuit_voltage_v / 2 <= self.min_voltage_v < self.open_circuit_voltage_v:
+            raise ValueError(
+                f"min_voltage_v ({self.min_voltage_v}) must lie in [V_oc/2, V_oc) = "
+                f"[{self.open_circuit_voltage_v / 2}, {self.open_circuit_voltage_v}) so that eq. (16) stays real"
+            )
+        return self
+
+
+class AuxiliarySpec(SpecModel):
+    power_w: NonNegative = Field(le=50_000, description="Constant auxiliary electrical load (not in the paper)")
+
+
+class PidDriverSpec(SpecModel):
+    """PID on the speed error to one pedal command in [-1, 1], paper eq. (1), with anti-windup."""
+
+    kind: Literal["pid"] = "pid"
+    kp_per_mps: NonNegative = Field(le=100, description="Proportional gain [pedal per m/s of speed error]")
+    ki_per_m: NonNegative = Field(le=100, description="Integral gain [pedal per m of integrated speed error]")
+    kd_s_per_m: NonNegative = Field(le=100, description="Derivative gain [pedal per m/s^2 of error rate]")
+    feedforward: bool = Field(description="Add the pedal that the cycle's own demand needs (anticipation)")
+
+
+class SimulationSpec(SpecModel):
+    time_step_s: Positive = Field(le=1.0, description="Step of both engines; the target speed is interpolated")
+
+
+class VehicleSpec(SpecModel):
+    """A whole vehicle and its run settings, as written in a config YAML."""
+
+    name: str = Field(min_length=1, description="Vehicle name shown in reports")
+    description: str = Field(default="", description="Free text")
+    body: BodySpec
+    road_load: PhysicalRoadLoadSpec
+    wheels: WheelSpec
+    transmission: FixedRatioTransmissionSpec
+    motor: LossConstantsMotorSpec
+    regen: RegenSpec
+    brakes: BrakeSpec
+    battery: InternalResistanceBatterySpec
+    auxiliaries: AuxiliarySpec
+    driver: PidDriverSpec
+    simulation: SimulationSpec
+
+    def content_hash(self) -> str:
+        """SHA-256 of the resolved spec (comments and layout of the YAML do not count)."""
+        canonical = json.dumps(self.model_dump(mode="json"), sort_keys=True, separators=(",", ":"))
+        return hashlib.sha256(canonical.encode()).hexdigest()
+
+
+def _model_at(path: tuple) -> type[BaseModel] | None:
+    """The spec model that holds the field at a pydantic error location, for "did you mean"."""
+    model: type[BaseModel] = VehicleSpec
+    for key in path:
+        field = model.model_fields.get(key) if isinstance(key, str) else None
+        annotation = getattr(field, "annotation", None)
+        if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+            model = annotation
+        else:
+            return None
+    return model
+
+
+def _format_error(source: str, error: dict) -> str:
+    loc = tuple(error["loc"])
+    where = ".".join(str(part) for part in loc) or "(top level)"
+    if error["type"] == "extra_forbidden":
+        parent = _model_at(loc[:-1])
+        hint = ""
+        if parent is not None:
+            close = difflib.get_close_matches(str(loc[-1]), list(parent.model_fields), n=1)
+            hint = f"; did you mean '{close[0]}'?" if close else f"; expected one of {', '.join(parent.model_fields)}"
+        return f"{source}: {where}: unknown key{hint}"
+    if error["type"] == "missing":
+        return f"{source}: {where}: required field is missing"
+    message = error["msg"]
+    message = message.removeprefix("Value error, ")
+    got = error.get("input")
+    shown = "" if isinstance(got, dict) else f" (got {got!r})"
+    return f"{source}: {where}: {message}{shown}"
+
+
+def spec_from_mapping(data: Any, source: str) -> VehicleSpec:
+    """Validate an already-parsed mapping; errors name ``source`` and the field path."""
+    if not isinstance(data, dict):
+        raise ConfigError(f"{source}: expected a mapping of vehicle fields at the top level (got {type(data).__name__})")
+    try:
+        return VehicleSpec.model_validate(data)
+    except ValidationError as exc:
+        errors = exc.errors()
+        first = _format_error(source, errors[0])
+        more = f" (and {len(errors) - 1} more problem{'s' if len(errors) > 2 else ''})" if len(errors) > 1 else ""
+        raise ConfigError(first + more) from None
+
+
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """Safe YAML loader that rejects duplicate keys instead of keeping the last one."""
+
+
+def _construct_mapping(loader, node, deep=False):
+    seen = set()
+    for key_node, _ in node.value:
+        key = loader.construct_object(key_node, deep=deep)
+        if key in seen:
+            raise yaml.constructor.ConstructorError(
+                None, None, f"duplicate key '{key}'", key_node.start_mark
+            )
+        seen.add(key)
+    return yaml.SafeLoader.construct_mapping(loader, node, deep=deep)
+
+
+_UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
+
+
+def load_spec(path: Path | str) -> VehicleSpec:
+    """Read and validate a vehicle config YAML; every problem is a one-line ``ConfigError``."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ConfigError(f"{path}: config file not found") from None
+    except IsADirectoryError:
+        raise ConfigError(f"{path}: is a folder, expected a config YAML file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"{path}: cannot read config ({exc})") from None
+    try:
+        data = yaml.load(text, Loader=_UniqueKeyLoader)  # a SafeLoader subclass: no tag constructs an object
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark or exc.context_mark
+        where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark else ""
+        raise ConfigError(f"{path}: {where}YAML syntax error: {exc.problem or exc.context}") from None
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"{path}: YAML error: {exc}") from None
+    return spec_from_mapping(data, str(path))
+
+
+def flatten_spec(spec: VehicleSpec) -> dict[str, Any]:
+    """Dotted-path view of the resolved spec, as ``evsim validate`` prints it."""
+    flat: dict[str, Any] = {}
+
+    def walk(prefix: str, value: Any) -> None:
+        if isinstance(value, dict):
+            for key, item in value.items():
+                walk(f"{prefix}.{key}" if prefix else key, item)
+        else:
+            flat[prefix] = value
+
+    walk("", spec.model_dump(mode="json"))
+    return flat
