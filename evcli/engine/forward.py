@@ -3,7 +3,8 @@ limits, and the speed follows from the net force.
 
 The loop advances all N vehicles of a batch together, one time step at a time (the target speed
 interpolated on the grid). Each step: the PID driver (paper eq. 1) sets the pedal u; u > 0 asks
-u x the traction torque limit at the current speed, u < 0 asks u x the full-brake force (regen
+u x the traction torque limit at the current speed (its power part, P_max / w, read at the step's
+predicted mean speed so that the motor's power stays within P_max over the step), u < 0 asks u x the full-brake force (regen
 first, friction for the rest, which does not change the total force); the road loads (eqs.
 18-20) are taken at the current speed and the grade at the distance travelled; the acceleration
 integrates the speed, which never goes below zero. Powers, losses and SOC are then evaluated
@@ -97,12 +98,6 @@ def forward_steps(vehicle: VehicleParams, grid: CycleGrid, latch_step=None) -> S
     v = speed[0].copy()
     for k in range(steps):
         u = driver.pedal(target[k] - v, feedforward[k])
-        if battery_binds or any_latched:
-            limit_nm = traction_torque_limit_nm(v, vehicle, (k < latch) if any_latched else True)
-            drive_limit_n = limit_nm * drive_n_per_nm
-        else:  # motor.torque_limit_nm (eqs. 9-10) through eq. (11), as a wheel force: min(T G eta/r, P eta/v)
-            drive_limit_n = np.minimum(max_drive_n, max_drive_w / np.maximum(v, min_speed_mps))
-        force_n = np.maximum(u, zero) * drive_limit_n + np.minimum(u, zero) * brake_n
         if has_grade:
             grade_frac = np.interp(distance_m, schedule_distance_m, grid.grade_frac)
             grade[k] = grade_frac
@@ -110,6 +105,16 @@ def forward_steps(vehicle: VehicleParams, grid: CycleGrid, latch_step=None) -> S
             resist_n = aero_n_per_v2 * v * v + rolling_n + grade_n
         else:
             resist_n = aero_n_per_v2 * v * v + rolling_flat_n
+        if battery_binds or any_latched:
+            limit_nm = traction_torque_limit_nm(v, vehicle, (k < latch) if any_latched else True)
+            drive_limit_n = limit_nm * drive_n_per_nm
+        else:  # motor.torque_limit_nm (eqs. 9-10) through eq. (11), as a wheel force: min(T G eta/r, P eta/v)
+            drive_limit_n = np.minimum(max_drive_n, max_drive_w / np.maximum(v, min_speed_mps))
+        drive_n = np.maximum(u, zero) * drive_limit_n
+        # the power limit holds over the step: read it again at the step's predicted mean speed
+        mid_mps = v + (drive_n - resist_n) * inv_mass * half_dt_n
+        drive_n = np.minimum(drive_n, max_drive_w / np.maximum(mid_mps, min_speed_mps))
+        force_n = drive_n + np.minimum(u, zero) * brake_n
         a = (force_n - resist_n) * inv_mass
         v_next = v + a * dt_n
         if v_next[v_next.argmin()] < 0.0:  # stops within the step: the brakes hold it, no rolling back

@@ -135,9 +135,9 @@ def evaluate_steps(method: str, grid: CycleGrid, steps: StepInputs, vehicle: Veh
         aero_n, rolling_n, grade_n = road_loads(steps.start_speed_mps, steps.grade_frac, True, vehicle)
         steps = replace(steps, aero_force_n=aero_n, rolling_force_n=rolling_n, grade_force_n=grade_n)
     split = split_wheel_force(
-        steps.request_force_n, steps.limit_speed_mps, vehicle, steps.can_discharge, can_charge=True
+        steps.request_force_n, steps.limit_speed_mps, steps.mean_speed_mps, vehicle, steps.can_discharge, can_charge=True
     )
-    flows = powertrain_flows(split, steps.mean_speed_mps, vehicle, aux_on=steps.can_discharge)
+    flows = powertrain_flows(split, steps.mean_speed_mps, vehicle, steps.can_discharge)
     charge_as = np.cumsum(flows["battery_current_a"], axis=0) * dt_s
     soc = battery.soc_frac(vehicle.initial_soc_frac, charge_as, vehicle.capacity_ah)
     below = soc < vehicle.soc_min_frac

@@ -41,10 +41,14 @@ def torque_for_electrical_power_nm(
     form 2 (P - L0) / (w + sqrt(...)). Where no real root exists (P below the minimum the motor can
     reach at that speed) the torque of minimum power, -w / (2 k_c), is returned.
     """
-    speed_loss_w = iron_loss_coeff * speed_rad_s + windage_loss_coeff * (speed_rad_s * speed_rad_s * speed_rad_s) + constant_loss_w
+    speed_loss_w = speed_rad_s * (iron_loss_coeff + windage_loss_coeff * speed_rad_s * speed_rad_s) + constant_loss_w
     surplus_w = electrical_power_w - speed_loss_w
+    # below the motor's least power at this speed, -w^2 / (4 k_c), take the torque that reaches it
+    # (-inf when k_c = 0: then every power is reachable); at w = 0 this gives T = 0 for P <= L0
+    with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
+        reachable_w = np.divide(-(speed_rad_s * speed_rad_s), 4.0 * np.asarray(copper_loss_coeff, dtype=float))
+    surplus_w = np.maximum(surplus_w, np.nan_to_num(reachable_w, nan=0.0, neginf=-np.inf))
     discriminant = np.maximum(speed_rad_s * speed_rad_s + 4.0 * copper_loss_coeff * surplus_w, 0.0)
-    # at w = 0 with P <= L0 no torque reaches P; the tiny floor turns that into an unbounded torque
     return 2.0 * surplus_w / np.maximum(speed_rad_s + np.sqrt(discriminant), 1e-12)
 
 

@@ -55,12 +55,16 @@ def regen_torque_limit_nm(speed_mps, vehicle: VehicleParams, can_charge):
     return np.maximum(np.minimum(envelope_nm * fade, battery_nm), 0.0)
 
 
-def split_wheel_force(request_n, limit_speed_mps, vehicle: VehicleParams, can_discharge, can_charge) -> ForceSplit:
+def split_wheel_force(
+    request_n, limit_speed_mps, mean_speed_mps, vehicle: VehicleParams, can_discharge, can_charge
+) -> ForceSplit:
     """Meet a wheel-force request: motor first within its limits; friction brakes for the rest of
     a braking request; a traction request beyond the limits is a shortfall  [N].
 
     ``limit_speed_mps`` is the speed at which the torque limits are read (the forward engine's
-    current speed, the backward engine's mean speed over the step).
+    current speed, the backward engine's mean speed over the step); ``mean_speed_mps`` is the speed
+    the step is travelled at. A battery that may not discharge feeds nothing: where regeneration
+    would still draw power (losses above the recovered power, at low speed) the motor is off.
     """
     wanted_nm = transmission.motor_torque_from_wheel_force_nm(
         request_n, vehicle.gear_ratio, vehicle.wheel_radius_m, vehicle.transmission_efficiency
@@ -69,6 +73,10 @@ def split_wheel_force(request_n, limit_speed_mps, vehicle: VehicleParams, can_di
     drive_nm = np.minimum(wanted_nm, traction_nm)
     regen_nm = np.maximum(wanted_nm, -regen_torque_limit_nm(limit_speed_mps, vehicle, can_charge))
     torque_nm = np.where(request_n >= 0.0, drive_nm, regen_nm)
+    if not np.all(can_discharge):
+        speed_rad_s = transmission.motor_speed_rad_s(mean_speed_mps, vehicle.gear_ratio, vehicle.wheel_radius_m)
+        drawing = motor.electrical_power_w(torque_nm, speed_rad_s, *vehicle.motor_loss_coeffs()) > 0.0
+        torque_nm = np.where(~np.asarray(can_discharge) & drawing, 0.0, torque_nm)
     motor_force_n = transmission.wheel_force_from_motor_torque_n(
         torque_nm, vehicle.gear_ratio, vehicle.wheel_radius_m, vehicle.transmission_efficiency
     )
@@ -77,19 +85,23 @@ def split_wheel_force(request_n, limit_speed_mps, vehicle: VehicleParams, can_di
     return ForceSplit(wanted_nm, traction_nm, torque_nm, motor_force_n, friction_n, shortfall_n)
 
 
-def powertrain_flows(split: ForceSplit, mean_speed_mps, vehicle: VehicleParams, aux_on) -> dict[str, np.ndarray]:
+def powertrain_flows(split: ForceSplit, mean_speed_mps, vehicle: VehicleParams, can_discharge) -> dict[str, np.ndarray]:
     """Every power from wheel to battery for a step travelled at ``mean_speed_mps``  [W, A, V].
 
-    Loss columns are >= 0. ``aux_on`` (bool) switches the auxiliary load (off once a battery has
-    reached its SOC floor).
+    Loss columns are >= 0. Where ``can_discharge`` is False (the battery has reached its SOC floor)
+    the auxiliaries are off and so is the inverter unless the motor regenerates: a motor that is
+    off freewheels, its spinning losses neglected.
     """
     speed_rad_s = transmission.motor_speed_rad_s(mean_speed_mps, vehicle.gear_ratio, vehicle.wheel_radius_m)
     tractive_force_n = split.motor_wheel_force_n - split.friction_brake_force_n
     mech_w = split.motor_torque_nm * speed_rad_s
-    motor_loss_w = motor.loss_power_w(split.motor_torque_nm, speed_rad_s, *vehicle.motor_loss_coeffs())
+    inverter_on = np.asarray(can_discharge) | (split.motor_torque_nm < 0.0)
+    motor_loss_w = np.where(
+        inverter_on, motor.loss_power_w(split.motor_torque_nm, speed_rad_s, *vehicle.motor_loss_coeffs()), 0.0
+    )
     ac_w = mech_w + motor_loss_w
     dc_w = motor.inverter_dc_power_w(ac_w, vehicle.inverter_efficiency)
-    aux_w = np.where(aux_on, vehicle.aux_power_w, 0.0)
+    aux_w = np.where(can_discharge, vehicle.aux_power_w, 0.0)
     terminal_w = dc_w + aux_w
     current_a = battery.current_a(terminal_w, vehicle.open_circuit_voltage_v, vehicle.internal_resistance_ohm)
     return {

@@ -1,0 +1,44 @@
+"""Shared helpers: the bundled focus spec, spec variants, small cycles written on the fly."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from evcli.cycles import DriveCycle
+from evcli.engine.params import vehicle_params
+from evcli.engine.run import cycle_grid, simulate
+from evcli.spec import VehicleSpec, load_spec
+
+REPO = Path(__file__).resolve().parents[1]
+FOCUS_YAML = REPO / "configs" / "focus.yaml"
+
+
+@pytest.fixture(scope="session")
+def focus() -> VehicleSpec:
+    return load_spec(FOCUS_YAML)
+
+
+def variant(spec: VehicleSpec, **changes) -> VehicleSpec:
+    """A copy of ``spec`` with dotted-path changes, e.g. variant(s, **{"body.mass_kg": 1500})."""
+    data = spec.model_dump()
+    for path, value in changes.items():
+        node = data
+        *parents, leaf = path.split(".")
+        for key in parents:
+            node = node[key]
+        node[leaf] = value
+    return VehicleSpec.model_validate(data)
+
+
+def constant_cycle(speed_mps: float, duration_s: float, grade_frac: float = 0.0, name: str = "constant") -> DriveCycle:
+    time_s = np.arange(0.0, duration_s + 0.5, 1.0)
+    return DriveCycle(name, time_s, np.full_like(time_s, speed_mps), np.full_like(time_s, grade_frac))
+
+
+def run_one(spec: VehicleSpec, cycle: DriveCycle, method: str, keep_traces: bool = True):
+    """(summary dict, trace columns or None) of one vehicle."""
+    result = simulate(method, vehicle_params([spec]), cycle_grid(method, cycle, spec.simulation.time_step_s), keep_traces)
+    return result.summary_of(0), (result.trace_of(0) if keep_traces else None)
