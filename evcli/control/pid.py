@@ -41,13 +41,11 @@ class PidDriver:
         self._high = np.full(shape, 1.0)
 
     def pedal(self, error_mps: np.ndarray, feedforward_frac) -> np.ndarray:
-        """Advance one step and return the pedal command in [-1, 1]  [-]."""
-        raw = (
-            feedforward_frac
-            + self._error_gain * error_mps
-            + self.ki_per_m * self.integral_m
-            - self._kd_per_step * self.previous_error_mps
-        )
+        """Advance one step and return the pedal command in [-1, 1]  [-]; ``feedforward_frac`` may
+        be None (no feed-forward)."""
+        raw = self._error_gain * error_mps + self.ki_per_m * self.integral_m - self._kd_per_step * self.previous_error_mps
+        if feedforward_frac is not None:
+            raw = raw + feedforward_frac
         command = np.minimum(np.maximum(raw, self._low), self._high)
         # anti-windup: the integral takes its step only where the pedal is not saturated
         self.integral_m = self.integral_m + error_mps * self._dt_s * (command == raw)

@@ -65,7 +65,8 @@ def forward_steps(vehicle: VehicleParams, grid: CycleGrid, latch_step=None) -> S
     floor was reached); ``None`` means never.
     """
     latch = np.full(vehicle.count, grid.steps + 1) if latch_step is None else np.asarray(latch_step)
-    feedforward = feedforward_pedal_frac(vehicle, grid)
+    any_feedforward = bool(np.any(vehicle.feedforward))
+    feedforward = feedforward_pedal_frac(vehicle, grid) if any_feedforward else None
     n, steps, dt_s = vehicle.count, grid.steps, grid.time_step_s
     target = grid.speed_mps
     driver = PidDriver.start(vehicle.kp_per_mps, vehicle.ki_per_m, vehicle.kd_s_per_m, dt_s)
@@ -90,14 +91,17 @@ def forward_steps(vehicle: VehicleParams, grid: CycleGrid, latch_step=None) -> S
 
     # per-step records, touched once up front so that the loop's row writes stay cheap
     speed = np.zeros((steps + 1, n))
-    pedal, request, accel, mean, grade = (np.zeros((steps, n)) for _ in range(5))
-    for record in (speed, pedal, request, accel, mean, grade):
+    pedal, request, grade = (np.zeros((steps, n)) for _ in range(3))
+    for record in (speed, pedal, request, grade):
         record.fill(0.0)
+    stops = {}  # step -> distance of the steps in which some vehicle came to a stop
+    target_rows = target[:, None]  # (1,)-row views: array-array ufuncs are cheaper than scalar-array
     speed[0] = target[0]
     distance_m = np.zeros(n)
     v = speed[0].copy()
+    a = zero
     for k in range(steps):
-        u = driver.pedal(target[k] - v, feedforward[k])
+        u = driver.pedal(target_rows[k] - v, feedforward[k] if any_feedforward else None)
         if has_grade:
             grade_frac = np.interp(distance_m, schedule_distance_m, grid.grade_frac)
             grade[k] = grade_frac
@@ -111,35 +115,40 @@ def forward_steps(vehicle: VehicleParams, grid: CycleGrid, latch_step=None) -> S
         else:  # motor.torque_limit_nm (eqs. 9-10) through eq. (11), as a wheel force: min(T G eta/r, P eta/v)
             drive_limit_n = np.minimum(max_drive_n, max_drive_w / np.maximum(v, min_speed_mps))
         drive_n = np.maximum(u, zero) * drive_limit_n
-        # the power limit holds over the step: read it again at the step's predicted mean speed
-        mid_mps = v + (drive_n - resist_n) * inv_mass * half_dt_n
+        # the power limit holds over the step: read it again at the mean speed the step is heading
+        # for, predicted from the last step's acceleration
+        mid_mps = v + a * half_dt_n
         drive_n = np.minimum(drive_n, max_drive_w / np.maximum(mid_mps, min_speed_mps))
         force_n = drive_n + np.minimum(u, zero) * brake_n
         a = (force_n - resist_n) * inv_mass
         v_next = v + a * dt_n
         if v_next[v_next.argmin()] < 0.0:  # stops within the step: the brakes hold it, no rolling back
-            stop_m = v * v / (2.0 * np.maximum(-a, 1e-12))
-            step_m = np.where(v_next < 0.0, stop_m, (v + v_next) * half_dt_n)
+            if v[v.argmax()] == 0.0:  # all at rest already
+                step_m = zero
+            else:
+                stop_m = v * v / (2.0 * np.maximum(-a, 1e-12))
+                step_m = np.where(v_next < 0.0, stop_m, (v + v_next) * half_dt_n)
+                stops[k] = step_m
             v_next = np.maximum(v_next, zero)
-        else:
+        elif has_grade:
             step_m = (v + v_next) * half_dt_n
         pedal[k] = u
         request[k] = force_n
-        accel[k] = a
-        mean[k] = step_m
         speed[k + 1] = v_next
         if has_grade:
             distance_m = distance_m + step_m
         v = v_next
 
-    mean /= dt_s
     start = speed[:-1]
+    mean = 0.5 * (start + speed[1:])
+    for k, step_m in stops.items():
+        mean[k] = step_m / dt_s
     can_discharge = np.arange(steps)[:, None] < latch[None, :]
     inputs = StepInputs(
         start_speed_mps=start,
         end_speed_mps=speed[1:],
         mean_speed_mps=mean,
-        acceleration_mps2=accel,
+        acceleration_mps2=None,
         aero_force_n=None,
         rolling_force_n=None,
         grade_force_n=None,

@@ -61,7 +61,7 @@ class StepInputs:
     start_speed_mps: np.ndarray  # speed at the start of the step (where torque limits are read)
     end_speed_mps: np.ndarray
     mean_speed_mps: np.ndarray  # distance of the step / dt
-    acceleration_mps2: np.ndarray  # of the force balance (d v / d t while moving)
+    acceleration_mps2: np.ndarray | None  # of the force balance; None: from eq. (21) solved for a
     aero_force_n: np.ndarray | None  # None: taken at the start speed (the forward loop's convention)
     rolling_force_n: np.ndarray | None
     grade_force_n: np.ndarray | None
@@ -134,6 +134,9 @@ def evaluate_steps(method: str, grid: CycleGrid, steps: StepInputs, vehicle: Veh
     if steps.aero_force_n is None:
         aero_n, rolling_n, grade_n = road_loads(steps.start_speed_mps, steps.grade_frac, True, vehicle)
         steps = replace(steps, aero_force_n=aero_n, rolling_force_n=rolling_n, grade_force_n=grade_n)
+    if steps.acceleration_mps2 is None:
+        resist_n = steps.aero_force_n + steps.rolling_force_n + steps.grade_force_n
+        steps = replace(steps, acceleration_mps2=(steps.request_force_n - resist_n) / vehicle.equivalent_mass_kg)
     split = split_wheel_force(
         steps.request_force_n, steps.limit_speed_mps, steps.mean_speed_mps, vehicle, steps.can_discharge, can_charge=True
     )
