@@ -118,7 +118,8 @@ def run(
                  f"{s['consumption_kwh_per_100km']:.2f}", f"{s['regen_efficiency_pct']:.1f}"]
             )
         typer.echo(f"{spec.name} on {drive_cycle.name}")
-        typer.echo(tabulate(rows, headers=["method", "km", "final SOC %", "net kWh", "kWh/100 km", "regen eff %"]))
+        headers = ["method", "km", "final SOC %", "net kWh", "kWh/100 km", "regen eff %"]
+        typer.echo(tabulate(rows, headers=headers, disable_numparse=True))
         typer.echo(f"wrote {target}/ ({', '.join(files)})")
     if not outcome.valid:
         for problem in outcome.problems:
@@ -164,7 +165,8 @@ def cycles() -> None:
             name, ", ".join(aliases.get(name, [])), f"{c.duration_s:g}", f"{km:.3f}",
             f"{c.speed_mps.max() * units.KMH_PER_MPS:.1f}", f"{km / c.duration_s * units.S_PER_H:.1f}",
         ])
-    typer.echo(tabulate(rows, headers=["cycle", "aliases", "duration s", "distance km", "max km/h", "mean km/h"]))
+    headers = ["cycle", "aliases", "duration s", "distance km", "max km/h", "mean km/h"]
+    typer.echo(tabulate(rows, headers=headers, disable_numparse=True))
 
 
 def main() -> None:

@@ -186,8 +186,16 @@ def _format_error(source: str, error: dict) -> str:
         return f"{source}: {where}: unknown key{hint}"
     if error["type"] == "missing":
         return f"{source}: {where}: required field is missing"
-    message = error["msg"]
-    message = message.removeprefix("Value error, ")
+    ctx = error.get("ctx") or {}
+    bounds = {"greater_than": "gt", "greater_than_equal": "ge", "less_than": "lt", "less_than_equal": "le"}
+    symbols = {"gt": ">", "ge": ">=", "lt": "<", "le": "<="}
+    if error["type"] in bounds:
+        key = bounds[error["type"]]
+        message = f"must be {symbols[key]} {ctx[key]}"
+    elif error["type"] in ("float_parsing", "float_type", "int_parsing", "int_type"):
+        message = "expected a number"
+    else:
+        message = error["msg"].removeprefix("Value error, ")
     got = error.get("input")
     shown = "" if isinstance(got, dict) else f" (got {got!r})"
     return f"{source}: {where}: {message}{shown}"
@@ -200,7 +208,7 @@ def spec_from_mapping(data: Any, source: str) -> VehicleSpec:
     try:
         return VehicleSpec.model_validate(data)
     except ValidationError as exc:
-        errors = exc.errors()
+        errors = sorted(exc.errors(), key=lambda e: e["type"] != "extra_forbidden")  # typos first
         first = _format_error(source, errors[0])
         more = f" (and {len(errors) - 1} more problem{'s' if len(errors) > 2 else ''})" if len(errors) > 1 else ""
         raise ConfigError(first + more) from None

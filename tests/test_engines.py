@@ -7,7 +7,7 @@ import pytest
 from evcli.cycles import bundled_cycle_names, resolve_cycle
 from evcli.engine.params import vehicle_params
 from evcli.engine.run import EVALUATION_CHUNK, cycle_grid, simulate
-from tests.conftest import run_one, variant
+from tests.conftest import constant_cycle, run_one, variant
 
 
 @pytest.fixture(scope="module")
@@ -108,3 +108,20 @@ def test_battery_at_its_soc_floor_stops_drawing_power(focus, method):
     assert np.all(trace["motor_torque_nm"][after] <= 0.0)
     assert np.all(trace["aux_power_w"][after] == 0.0)
     assert trace["soc_pct"][after].min() > 19.0  # one step's charge below the floor at most
+
+
+@pytest.mark.parametrize("method", ["backward", "forward"])
+def test_a_full_battery_takes_no_charge_above_its_ceiling(focus, method):
+    # 20 m/s down a 5 % slope regenerates ~9 kW: from 94 % the battery reaches its 95 % ceiling,
+    # then it takes no more charge and the friction brakes hold the speed
+    nearly_full = variant(focus, **{"battery.initial_soc_pct": 94.0})
+    s, trace = run_one(nearly_full, constant_cycle(20.0, 900.0, grade_frac=-0.05), method)
+    soc = trace["soc_pct"]
+    assert soc.max() <= 95.0 + 1e-9
+    full = soc >= 95.0 - 1e-9
+    assert full.any() and not full[0]
+    after = np.flatnonzero(full)[0] + 1
+    assert np.all(trace["battery_power_w"][after:] >= -1e-6)  # no charging once full
+    assert np.all(trace["friction_brake_power_w"][after + 10:] > 0.0)
+    assert np.all(trace["friction_brake_power_w"][1 : after - 10] < 1e-6)  # before: regen took it all
+    assert abs(s["ledger_residual_pct"]) < 1e-6

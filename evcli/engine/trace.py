@@ -128,6 +128,32 @@ def road_loads(speed_for_aero_mps, grade_frac, moving, vehicle: VehicleParams) -
     return aero_n, rolling_n, grade_n
 
 
+def _flows_and_soc(steps: StepInputs, vehicle: VehicleParams, dt_s: float, charge_limit_w) -> tuple:
+    split = split_wheel_force(
+        steps.request_force_n, steps.limit_speed_mps, steps.mean_speed_mps, vehicle, steps.can_discharge, charge_limit_w
+    )
+    flows = powertrain_flows(split, steps.mean_speed_mps, vehicle, steps.can_discharge)
+    charge_as = np.cumsum(flows["battery_current_a"], axis=0) * dt_s
+    return split, flows, battery.soc_frac(vehicle.initial_soc_frac, charge_as, vehicle.capacity_ah)
+
+
+def _charge_limit_at_ceiling_w(flows: dict, soc: np.ndarray, vehicle: VehicleParams, dt_s: float) -> np.ndarray:
+    """Charging power the battery may accept on each step so that its SOC never exceeds the top of
+    its window  [W], shape (steps, N).
+
+    The charge of a step does not depend on the SOC (V_oc is constant), so the SOC capped at the
+    ceiling is the unconstrained one reflected there: S_k = C_k - max(0, max_{j<=k} (C_j - S_max)).
+    The charge a step may not take, R_k - R_{k-1}, is refused; the rest is accepted, and its
+    terminal power (V_oc I - R I^2) becomes that step's charge limit. The friction brakes then
+    take what the battery refused.
+    """
+    refused = np.maximum.accumulate(np.maximum(soc - vehicle.soc_max_frac, 0.0), axis=0)
+    refused_step = np.diff(refused, axis=0, prepend=0.0)
+    accepted_a = flows["battery_current_a"] + refused_step * vehicle.capacity_ah * 3600.0 / dt_s
+    accepted_w = -(vehicle.open_circuit_voltage_v * accepted_a - vehicle.internal_resistance_ohm * accepted_a**2)
+    return np.where(refused_step > 0.0, np.clip(accepted_w, 0.0, vehicle.max_charge_power_w), vehicle.max_charge_power_w)
+
+
 def evaluate_steps(method: str, grid: CycleGrid, steps: StepInputs, vehicle: VehicleParams) -> Trace:
     """Turn an engine's per-step decisions into the full trace, with the shared powertrain."""
     dt_s = grid.time_step_s
@@ -137,12 +163,10 @@ def evaluate_steps(method: str, grid: CycleGrid, steps: StepInputs, vehicle: Veh
     if steps.acceleration_mps2 is None:
         resist_n = steps.aero_force_n + steps.rolling_force_n + steps.grade_force_n
         steps = replace(steps, acceleration_mps2=(steps.request_force_n - resist_n) / vehicle.equivalent_mass_kg)
-    split = split_wheel_force(
-        steps.request_force_n, steps.limit_speed_mps, steps.mean_speed_mps, vehicle, steps.can_discharge, can_charge=True
-    )
-    flows = powertrain_flows(split, steps.mean_speed_mps, vehicle, steps.can_discharge)
-    charge_as = np.cumsum(flows["battery_current_a"], axis=0) * dt_s
-    soc = battery.soc_frac(vehicle.initial_soc_frac, charge_as, vehicle.capacity_ah)
+    split, flows, soc = _flows_and_soc(steps, vehicle, dt_s, vehicle.max_charge_power_w)
+    if np.any(soc > vehicle.soc_max_frac):
+        limit_w = _charge_limit_at_ceiling_w(flows, soc, vehicle, dt_s)
+        split, flows, soc = _flows_and_soc(steps, vehicle, dt_s, limit_w)
     below = soc < vehicle.soc_min_frac
     depleted_step = np.where(below.any(axis=0), np.argmax(below, axis=0) + 1, -1)
 

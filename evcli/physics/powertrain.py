@@ -42,28 +42,28 @@ def traction_torque_limit_nm(speed_mps, vehicle: VehicleParams, can_discharge):
     return np.where(can_discharge, np.maximum(np.minimum(envelope_nm, battery_nm), 0.0), 0.0)
 
 
-def regen_torque_limit_nm(speed_mps, vehicle: VehicleParams, can_charge):
+def regen_torque_limit_nm(speed_mps, vehicle: VehicleParams, charge_limit_w):
     """Largest regenerating torque magnitude at a speed: motor envelope x low-speed fade, and the
-    battery's charge acceptance (the aux load is fed first)  [N m], returned as a value >= 0."""
+    battery's charge acceptance ``charge_limit_w`` [W, >= 0] (the aux load is fed first)  [N m],
+    returned as a value >= 0."""
     speed_rad_s = transmission.motor_speed_rad_s(speed_mps, vehicle.gear_ratio, vehicle.wheel_radius_m)
     envelope_nm = motor.torque_limit_nm(speed_rad_s, vehicle.max_torque_nm, vehicle.max_power_w)
     fade = brakes.regen_fade_factor(speed_mps, vehicle.regen_fade_zero_speed_mps, vehicle.regen_fade_full_speed_mps)
-    charge_w = np.where(can_charge, vehicle.max_charge_power_w, 0.0)
-    dc_floor_w = -(charge_w + vehicle.aux_power_w)
+    dc_floor_w = -(charge_limit_w + vehicle.aux_power_w)
     ac_floor_w = motor.inverter_ac_power_w(dc_floor_w, vehicle.inverter_efficiency)
     battery_nm = -motor.torque_for_electrical_power_nm(ac_floor_w, speed_rad_s, *vehicle.motor_loss_coeffs())
     return np.maximum(np.minimum(envelope_nm * fade, battery_nm), 0.0)
 
 
 def split_wheel_force(
-    request_n, limit_speed_mps, mean_speed_mps, vehicle: VehicleParams, can_discharge, can_charge
+    request_n, limit_speed_mps, mean_speed_mps, vehicle: VehicleParams, can_discharge, charge_limit_w
 ) -> ForceSplit:
     """Meet a wheel-force request: motor first within its limits; friction brakes for the rest of
     a braking request; a traction request beyond the limits is a shortfall  [N].
 
     ``limit_speed_mps`` is the speed at which the torque limits are read (the forward engine's
     current speed, the backward engine's mean speed over the step); ``mean_speed_mps`` is the speed
-    the step is travelled at. A battery that may not discharge feeds nothing: where regeneration
+    the step is travelled at; ``charge_limit_w`` the charging power the battery accepts [W, >= 0]. A battery that may not discharge feeds nothing: where regeneration
     would still draw power (losses above the recovered power, at low speed) the motor is off.
     """
     wanted_nm = transmission.motor_torque_from_wheel_force_nm(
@@ -71,7 +71,7 @@ def split_wheel_force(
     )
     traction_nm = traction_torque_limit_nm(limit_speed_mps, vehicle, can_discharge)
     drive_nm = np.minimum(wanted_nm, traction_nm)
-    regen_nm = np.maximum(wanted_nm, -regen_torque_limit_nm(limit_speed_mps, vehicle, can_charge))
+    regen_nm = np.maximum(wanted_nm, -regen_torque_limit_nm(limit_speed_mps, vehicle, charge_limit_w))
     torque_nm = np.where(request_n >= 0.0, drive_nm, regen_nm)
     if not np.all(can_discharge):
         speed_rad_s = transmission.motor_speed_rad_s(mean_speed_mps, vehicle.gear_ratio, vehicle.wheel_radius_m)
