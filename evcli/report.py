@@ -222,7 +222,7 @@ def _ledger_section(outcome: RunOutcome, methods: list[str]) -> list[str]:
     rows.append(["= sum", *(f"{_ledger_sum(outcome.summary(m)):.6f}" for m in methods)])
     rows.append(["Battery energy (SOC drop x capacity)", *(f"{outcome.summary(m)['net_battery_energy_kwh']:.6f}" for m in methods)])
     rows.append(["Residual [kWh]", *(f"{outcome.summary(m)['ledger_residual_kwh']:.2e}" for m in methods)])
-    rows.append(["Residual [% of battery energy out]", *(f"{outcome.summary(m)['ledger_residual_pct']:.2e}" for m in methods)])
+    rows.append(["Residual [% of battery energy out + in]", *(f"{outcome.summary(m)['ledger_residual_pct']:.2e}" for m in methods)])
     mech = []
     for key, label in [
         ("kinetic_change_kwh", "Kinetic energy change"),

@@ -25,6 +25,7 @@ def focus_runs(focus):
 def test_energy_ledger_closes(focus_runs, name, method):
     s = focus_runs[(name, method)]
     assert abs(s["ledger_residual_kwh"]) < 1e-3 * s["battery_energy_out_kwh"]
+    assert abs(s["ledger_residual_pct"]) < 0.1
     # and the wheel side: wheel energy = kinetic change + road-load work (+ what was not delivered)
     assert abs(s["mechanical_residual_kwh"]) < 1e-3 * s["wheel_traction_energy_kwh"]
     for loss in ("motor_loss_kwh", "inverter_loss_kwh", "transmission_loss_kwh", "battery_loss_kwh", "friction_brake_kwh"):

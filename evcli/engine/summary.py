@@ -3,7 +3,8 @@
 Each figure is an array of shape (N,), one value per vehicle, in the unit its name carries
 (human units here: this is what the report and summary.json show). The energy ledger is
 battery energy (from the SOC drop, eq. 17) = wheel energy + friction brakes + transmission + motor
-+ inverter + battery losses + aux; the residual is what is left.
++ inverter + battery losses + aux; the residual is what is left, also given as a share of the
+battery's energy throughput (energy out + energy in).
 """
 
 from __future__ import annotations
@@ -76,7 +77,7 @@ def summarize(trace: Trace, vehicle: VehicleParams) -> dict[str, np.ndarray]:
     ledger_kwh = out["wheel_energy_kwh"] + sum(out[name] for name in LOSS_COLUMNS) + out["aux_energy_kwh"]
     out["ledger_residual_kwh"] = net_kwh - ledger_kwh
     with np.errstate(divide="ignore", invalid="ignore"):
-        scale = np.maximum(out["battery_energy_out_kwh"], 1e-12)
+        scale = np.maximum(out["battery_energy_out_kwh"] + out["battery_energy_in_kwh"], 1e-12)
     out["ledger_residual_pct"] = out["ledger_residual_kwh"] / scale * units.PCT_PER_FRAC
     out.update(_mechanics(trace, vehicle, dt_s))
     out.update(_tracking(trace, dt_s))
