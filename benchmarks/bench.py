@@ -57,7 +57,8 @@ def main() -> None:
     print(f"forward  UDDS, one vehicle, traces kept: {forward_s * 1e3:8.1f} ms")
     batch_s = best_of(max(repeats // 2, 1), lambda: simulate("forward", many, grids["forward"], keep_traces=False))
     print(
-        f"forward  UDDS, batch of {args.batch} (summaries): {batch_s:8.2f} s  = {batch_s / args.batch * 1e3:.2f} ms per vehicle"
+        f"forward  UDDS, batch of {args.batch} (summaries): {batch_s:8.2f} s  = "
+        f"{batch_s / args.batch * 1e3:.2f} ms per vehicle"
     )
     back_batch_s = best_of(repeats, lambda: simulate("backward", many, grids["backward"], keep_traces=False))
     print(
@@ -66,8 +67,18 @@ def main() -> None:
     )
 
     with tempfile.TemporaryDirectory() as tmp:
-        command = [sys.executable, "-m", "evcli.cli", "run", str(REPO / "configs" / "focus.yaml"), "--cycle", "udds",
-                   "--out", str(Path(tmp) / "run"), "--quiet"]
+        command = [
+            sys.executable,
+            "-m",
+            "evcli.cli",
+            "run",
+            str(REPO / "configs" / "focus.yaml"),
+            "--cycle",
+            "udds",
+            "--out",
+            str(Path(tmp) / "run"),
+            "--quiet",
+        ]
         process_s = best_of(3, lambda: subprocess.run(command, check=True))
     print(f"whole process: evsim run configs/focus.yaml --cycle udds: {process_s:6.2f} s")
 

@@ -7,7 +7,7 @@ bad options or an internal error. User errors are one line on stderr, never a tr
 from __future__ import annotations
 
 import sys
-from enum import Enum
+from enum import StrEnum
 from pathlib import Path
 from typing import Annotated
 
@@ -32,7 +32,7 @@ app = typer.Typer(
 )
 
 
-class Method(str, Enum):
+class Method(StrEnum):
     both = "both"
     forward = "forward"
     backward = "backward"
@@ -74,7 +74,10 @@ def _main(
 def run(
     config: Annotated[str, typer.Argument(help="Vehicle config YAML, or the name of a bundled config (focus).")],
     cycle: Annotated[
-        str, typer.Option("--cycle", "-c", help="Bundled cycle name (see 'evsim cycles'; wltp = wltc = WLTC class 3b) or a CSV path.")
+        str,
+        typer.Option(
+            "--cycle", "-c", help="Bundled cycle name (see 'evsim cycles'; wltp = wltc = WLTC class 3b) or a CSV path."
+        ),
     ],
     out: Annotated[
         Path | None, typer.Option("--out", "-o", help="Output folder. Default: outputs/<config>-<cycle>.")
@@ -85,7 +88,9 @@ def run(
     ] = False,
     allow_invalid: Annotated[
         bool,
-        typer.Option("--allow-invalid", help="Exit 0 even when the vehicle cannot follow the cycle (the report still says so)."),
+        typer.Option(
+            "--allow-invalid", help="Exit 0 even when the vehicle cannot follow the cycle (the report still says so)."
+        ),
     ] = False,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="Print nothing but errors.")] = False,
 ) -> None:
@@ -114,8 +119,14 @@ def run(
         for m in methods:
             s = outcome.summary(m)
             rows.append(
-                [m, f"{s['distance_km']:.3f}", f"{s['final_soc_pct']:.2f}", f"{s['net_battery_energy_kwh']:.4f}",
-                 f"{s['consumption_kwh_per_100km']:.2f}", f"{s['regen_efficiency_pct']:.1f}"]
+                [
+                    m,
+                    f"{s['distance_km']:.3f}",
+                    f"{s['final_soc_pct']:.2f}",
+                    f"{s['net_battery_energy_kwh']:.4f}",
+                    f"{s['consumption_kwh_per_100km']:.2f}",
+                    f"{s['regen_efficiency_pct']:.1f}",
+                ]
             )
         typer.echo(f"{spec.name} on {drive_cycle.name}")
         headers = ["method", "km", "final SOC %", "net kWh", "kWh/100 km", "regen eff %"]
@@ -161,10 +172,16 @@ def cycles() -> None:
     for name in bundled_cycle_names():
         c = resolve_cycle(name)
         km = c.distance_m / units.M_PER_KM
-        rows.append([
-            name, ", ".join(aliases.get(name, [])), f"{c.duration_s:g}", f"{km:.3f}",
-            f"{c.speed_mps.max() * units.KMH_PER_MPS:.1f}", f"{km / c.duration_s * units.S_PER_H:.1f}",
-        ])
+        rows.append(
+            [
+                name,
+                ", ".join(aliases.get(name, [])),
+                f"{c.duration_s:g}",
+                f"{km:.3f}",
+                f"{c.speed_mps.max() * units.KMH_PER_MPS:.1f}",
+                f"{km / c.duration_s * units.S_PER_H:.1f}",
+            ]
+        )
     headers = ["cycle", "aliases", "duration s", "distance km", "max km/h", "mean km/h"]
     typer.echo(tabulate(rows, headers=headers, disable_numparse=True))
 

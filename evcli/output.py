@@ -45,7 +45,8 @@ def write_folder(target: Path, files: dict[str, str | bytes], force: bool = Fals
             raise OutputError(f"{target}: exists and is not a folder; choose another --out")
         if any(target.iterdir()) and not is_evsim_run_folder(target) and not force:
             raise OutputError(
-                f"{target}: folder exists and does not hold an evsim run; pass --force to replace it, or choose another --out"
+                f"{target}: folder exists and does not hold an evsim run; "
+                "pass --force to replace it, or choose another --out"
             )
     try:
         target.parent.mkdir(parents=True, exist_ok=True)

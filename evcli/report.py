@@ -146,12 +146,21 @@ def _vehicle_section(outcome: RunOutcome) -> list[str]:
         ("Tyre radius", f"{s.wheels.radius_m:g} m"),
         ("Gear ratio, efficiency", f"{s.transmission.gear_ratio:g}, {s.transmission.efficiency_pct:g} %"),
         ("Motor", f"{s.motor.max_torque_nm:g} N m, {s.motor.max_power_kw:g} kW ({s.motor.kind})"),
-        ("Battery", f"{s.battery.capacity_kwh:g} kWh, {s.battery.open_circuit_voltage_v:g} V, "
-                    f"{s.battery.internal_resistance_ohm:g} ohm"),
-        ("SOC start / window", f"{s.battery.initial_soc_pct:g} % / {s.battery.soc_min_pct:g}-{s.battery.soc_max_pct:g} %"),
+        (
+            "Battery",
+            f"{s.battery.capacity_kwh:g} kWh, {s.battery.open_circuit_voltage_v:g} V, "
+            f"{s.battery.internal_resistance_ohm:g} ohm",
+        ),
+        (
+            "SOC start / window",
+            f"{s.battery.initial_soc_pct:g} % / {s.battery.soc_min_pct:g}-{s.battery.soc_max_pct:g} %",
+        ),
         ("Auxiliary load", f"{s.auxiliaries.power_w:g} W"),
-        ("Driver", f"PID kp {s.driver.kp_per_mps:g}, ki {s.driver.ki_per_m:g}, kd {s.driver.kd_s_per_m:g}, "
-                   f"feed-forward {'on' if s.driver.feedforward else 'off'}"),
+        (
+            "Driver",
+            f"PID kp {s.driver.kp_per_mps:g}, ki {s.driver.ki_per_m:g}, kd {s.driver.kd_s_per_m:g}, "
+            f"feed-forward {'on' if s.driver.feedforward else 'off'}",
+        ),
     ]
     return ["## Vehicle", "", *_table(rows, ["", ""])]
 
@@ -162,8 +171,11 @@ def _cycle_section(outcome: RunOutcome) -> list[str]:
     rows = [
         ("Duration", f"{c.duration_s:g} s"),
         ("Distance", f"{c.distance_m / units.M_PER_KM:.4f} km"),
-        ("Max / mean speed", f"{c.speed_mps.max() * units.KMH_PER_MPS:.2f} / "
-                             f"{c.distance_m / max(c.duration_s, 1e-9) * units.KMH_PER_MPS:.2f} km/h"),
+        (
+            "Max / mean speed",
+            f"{c.speed_mps.max() * units.KMH_PER_MPS:.2f} / "
+            f"{c.distance_m / max(c.duration_s, 1e-9) * units.KMH_PER_MPS:.2f} km/h",
+        ),
         ("Grade", "yes" if c.has_grade else "flat"),
         ("Time steps", steps),
     ]
@@ -192,7 +204,10 @@ def _tracking_section(outcome: RunOutcome) -> list[str]:
         ("RMS speed error", f"{s['speed_rms_error_kmh']:.3f} km/h"),
         ("Largest speed error", f"{s['speed_max_error_kmh']:.3f} km/h"),
         ("Inside the EPA band (2 mph, +/-1 s)", f"{s['epa_band_inside_pct']:.2f} % of the time"),
-        ("Outside the EPA band", f"{s['epa_band_outside_s']:.1f} s (longest excursion {s['epa_longest_excursion_s']:.1f} s)"),
+        (
+            "Outside the EPA band",
+            f"{s['epa_band_outside_s']:.1f} s (longest excursion {s['epa_longest_excursion_s']:.1f} s)",
+        ),
         ("Distance short of the schedule", f"{s['distance_short_km'] * 1000:.1f} m"),
     ]
     return ["## Forward tracking quality", "", *_table(rows, ["", ""])]
@@ -220,9 +235,19 @@ def _ledger_section(outcome: RunOutcome, methods: list[str]) -> list[str]:
     for key, label in LEDGER_ROWS:
         rows.append([label, *(f"{outcome.summary(m)[key]:.6f}" for m in methods)])
     rows.append(["= sum", *(f"{_ledger_sum(outcome.summary(m)):.6f}" for m in methods)])
-    rows.append(["Battery energy (SOC drop x capacity)", *(f"{outcome.summary(m)['net_battery_energy_kwh']:.6f}" for m in methods)])
+    rows.append(
+        [
+            "Battery energy (SOC drop x capacity)",
+            *(f"{outcome.summary(m)['net_battery_energy_kwh']:.6f}" for m in methods),
+        ]
+    )
     rows.append(["Residual [kWh]", *(f"{outcome.summary(m)['ledger_residual_kwh']:.2e}" for m in methods)])
-    rows.append(["Residual [% of battery energy out + in]", *(f"{outcome.summary(m)['ledger_residual_pct']:.2e}" for m in methods)])
+    rows.append(
+        [
+            "Residual [% of battery energy out + in]",
+            *(f"{outcome.summary(m)['ledger_residual_pct']:.2e}" for m in methods),
+        ]
+    )
     mech = []
     for key, label in [
         ("kinetic_change_kwh", "Kinetic energy change"),
@@ -255,6 +280,7 @@ def _paper_section(outcome: RunOutcome, methods: list[str]) -> list[str]:
     s = {m: outcome.summary(m) for m in methods}
     ref = s.get("forward", s[methods[0]])
     spec = outcome.spec
+    throughput_kwh = ref["motor_mech_out_kwh"] + ref["motor_mech_in_kwh"]
     reasons = {
         "distance_km": "Same UDDS schedule (11.990 km); the forward driver tracks it closely.",
         "final_soc_pct": (
@@ -267,16 +293,21 @@ def _paper_section(outcome: RunOutcome, methods: list[str]) -> list[str]:
             "We show our net battery energy."
         ),
         "motor_loss_kwh": (
-            f"Eq. (7) with Table 1's k_c, k_i, k_w and C = {spec.motor.constant_loss_w:g} W gives this; our inverter loss "
+            f"Eq. (7) with Table 1's k_c, k_i, k_w and C = {spec.motor.constant_loss_w:g} W gives this; "
+            "our inverter loss "
             f"({ref['inverter_loss_kwh']:.3f} kWh) is kept apart. The paper's larger figure suggests its motor block "
             "(an efficiency map, per its section 2.2.4) or a constant loss C it does not state."
         ),
         "transmission_loss_kwh": (
             f"We assume eta_g = {spec.transmission.efficiency_pct:g} % (not in the paper). The paper's 0.221 kWh over "
-            f"about {ref['wheel_traction_energy_kwh'] + ref['regen_energy_kwh']:.2f} kWh through the gearbox implies "
-            "roughly 87-90 %."
+            f"the {throughput_kwh:.2f} kWh that pass our gearbox (both ways) would mean eta_g of about "
+            f"{(1 - 0.221 / throughput_kwh) * 100:.0f} %."
         ),
-        "battery_loss_kwh": "Same R_int = 0.1 ohm and V_oc = 350 V as the paper; the currents are close, so is the loss.",
+        "battery_loss_kwh": (
+            "Same R_int = 0.1 ohm and V_oc = 350 V as the paper; ours is "
+            f"{(ref['battery_loss_kwh'] / 0.0324 - 1) * 100:+.0f} "
+            "% of the paper's, as the currents are alike."
+        ),
     }
     rows = []
     for label, paper, key in PAPER_TABLE_2:

@@ -46,7 +46,9 @@ class PhysicalRoadLoadSpec(SpecModel):
 
 class WheelSpec(SpecModel):
     radius_m: Positive = Field(le=2.0, description="Dynamic tyre radius r_d (Table 1)")
-    inertia_kg_m2: NonNegative = Field(le=100.0, description="Rotational inertia of all wheels together (not in the paper)")
+    inertia_kg_m2: NonNegative = Field(
+        le=100.0, description="Rotational inertia of all wheels together (not in the paper)"
+    )
 
 
 class FixedRatioTransmissionSpec(SpecModel):
@@ -75,19 +77,24 @@ class RegenSpec(SpecModel):
     """Regenerative braking: motor envelope, low-speed fade, battery acceptance (paper eqs. 2-4)."""
 
     fade_zero_speed_kmh: NonNegative = Field(le=100, description="Below this speed no regeneration (not in the paper)")
-    fade_full_speed_kmh: NonNegative = Field(le=100, description="Above this speed full regeneration (not in the paper)")
+    fade_full_speed_kmh: NonNegative = Field(
+        le=100, description="Above this speed full regeneration (not in the paper)"
+    )
 
     @model_validator(mode="after")
     def _fade_order(self):
         if self.fade_full_speed_kmh < self.fade_zero_speed_kmh:
             raise ValueError(
-                f"fade_full_speed_kmh ({self.fade_full_speed_kmh}) must be >= fade_zero_speed_kmh ({self.fade_zero_speed_kmh})"
+                f"fade_full_speed_kmh ({self.fade_full_speed_kmh}) must be >= "
+                f"fade_zero_speed_kmh ({self.fade_zero_speed_kmh})"
             )
         return self
 
 
 class BrakeSpec(SpecModel):
-    max_deceleration_mps2: Positive = Field(le=15.0, description="Deceleration of a full brake pedal (not in the paper)")
+    max_deceleration_mps2: Positive = Field(
+        le=15.0, description="Deceleration of a full brake pedal (not in the paper)"
+    )
 
 
 class InternalResistanceBatterySpec(SpecModel):
@@ -98,7 +105,9 @@ class InternalResistanceBatterySpec(SpecModel):
     open_circuit_voltage_v: Positive = Field(le=2_000, description="Open-circuit voltage V_oc (Table 1), constant")
     internal_resistance_ohm: Positive = Field(le=10.0, description="Internal resistance R_int (Table 1)")
     min_voltage_v: Positive = Field(description="Minimum terminal voltage V_ve of eq. (15) (not in the paper)")
-    max_charge_power_kw: Positive = Field(le=2_000, description="Largest charging power at the terminals (not in the paper)")
+    max_charge_power_kw: Positive = Field(
+        le=2_000, description="Largest charging power at the terminals (not in the paper)"
+    )
     initial_soc_pct: Percent = Field(description="SOC at the start of the cycle (Table 1)")
     soc_min_pct: Percent = Field(description="Bottom of the usable SOC window (paper: kept above 20 %)")
     soc_max_pct: Percent = Field(description="Top of the usable SOC window; no charging above it (not in the paper)")
@@ -204,7 +213,9 @@ def _format_error(source: str, error: dict) -> str:
 def spec_from_mapping(data: Any, source: str) -> VehicleSpec:
     """Validate an already-parsed mapping; errors name ``source`` and the field path."""
     if not isinstance(data, dict):
-        raise ConfigError(f"{source}: expected a mapping of vehicle fields at the top level (got {type(data).__name__})")
+        raise ConfigError(
+            f"{source}: expected a mapping of vehicle fields at the top level (got {type(data).__name__})"
+        )
     try:
         return VehicleSpec.model_validate(data)
     except ValidationError as exc:
@@ -223,9 +234,7 @@ def _construct_mapping(loader, node, deep=False):
     for key_node, _ in node.value:
         key = loader.construct_object(key_node, deep=deep)
         if key in seen:
-            raise yaml.constructor.ConstructorError(
-                None, None, f"duplicate key '{key}'", key_node.start_mark
-            )
+            raise yaml.constructor.ConstructorError(None, None, f"duplicate key '{key}'", key_node.start_mark)
         seen.add(key)
     return yaml.SafeLoader.construct_mapping(loader, node, deep=deep)
 

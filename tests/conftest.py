@@ -40,5 +40,7 @@ def constant_cycle(speed_mps: float, duration_s: float, grade_frac: float = 0.0,
 
 def run_one(spec: VehicleSpec, cycle: DriveCycle, method: str, keep_traces: bool = True):
     """(summary dict, trace columns or None) of one vehicle."""
-    result = simulate(method, vehicle_params([spec]), cycle_grid(method, cycle, spec.simulation.time_step_s), keep_traces)
+    result = simulate(
+        method, vehicle_params([spec]), cycle_grid(method, cycle, spec.simulation.time_step_s), keep_traces
+    )
     return result.summary_of(0), (result.trace_of(0) if keep_traces else None)

@@ -79,7 +79,11 @@ def test_bundled_configs_and_cycles_are_found_from_any_folder(tmp_path):
     env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])}
     done = subprocess.run(
         [sys.executable, "-m", "evcli.cli", "run", "focus", "--cycle", "wltp", "--method", "backward", "--out", "o"],
-        cwd=tmp_path, env=env, capture_output=True, text=True, check=False,
+        cwd=tmp_path,
+        env=env,
+        capture_output=True,
+        text=True,
+        check=False,
     )
     assert done.returncode == 0, done.stderr
     assert json.loads((tmp_path / "o" / "summary.json").read_text())["cycle"]["name"] == "wltc_class3b"
@@ -122,21 +126,38 @@ def _csv(tmp_path, text: str) -> Path:
 
 BAD_INPUTS = {
     "missing config": (lambda t: ["run", t / "nope.yaml", "--cycle", "udds"], ["nope.yaml", "not found"]),
-    "yaml syntax": (lambda t: ["run", _focus_with(t, "mass_kg: 1700", "mass_kg: [1700"), "--cycle", "udds"],
-                    ["cfg.yaml", "line", "YAML syntax error"]),
-    "unknown key": (lambda t: ["run", _focus_with(t, "mass_kg:", "mas_kg:"), "--cycle", "udds"],
-                    ["cfg.yaml", "body.mas_kg", "did you mean 'mass_kg'"]),
-    "negative mass": (lambda t: ["run", _focus_with(t, "mass_kg: 1700", "mass_kg: -1700"), "--cycle", "udds"],
-                      ["cfg.yaml", "body.mass_kg", "must be > 0", "-1700"]),
-    "missing column": (lambda t: ["run", FOCUS_YAML, "--cycle", _csv(t, "time_s\n0\n1\n")],
-                       ["trace.csv", "row 1", "speed column"]),
-    "nan": (lambda t: ["run", FOCUS_YAML, "--cycle", _csv(t, "time_s,speed_kmh\n0,0\n1,nan\n")],
-            ["trace.csv", "row 3", "speed_kmh", "finite number"]),
-    "time not increasing": (lambda t: ["run", FOCUS_YAML, "--cycle", _csv(t, "time_s,speed_kmh\n0,0\n2,5\n2,6\n")],
-                            ["trace.csv", "row 4", "time_s must increase"]),
-    "negative speed": (lambda t: ["run", FOCUS_YAML, "--cycle", _csv(t, "time_s,speed_mps\n0,0\n1,-3\n")],
-                       ["trace.csv", "row 3", "speed_mps must be >= 0", "-3"]),
-    "unknown cycle": (lambda t: ["run", FOCUS_YAML, "--cycle", "udsd"], ["unknown cycle 'udsd'", "did you mean 'udds'"]),
+    "yaml syntax": (
+        lambda t: ["run", _focus_with(t, "mass_kg: 1700", "mass_kg: [1700"), "--cycle", "udds"],
+        ["cfg.yaml", "line", "YAML syntax error"],
+    ),
+    "unknown key": (
+        lambda t: ["run", _focus_with(t, "mass_kg:", "mas_kg:"), "--cycle", "udds"],
+        ["cfg.yaml", "body.mas_kg", "did you mean 'mass_kg'"],
+    ),
+    "negative mass": (
+        lambda t: ["run", _focus_with(t, "mass_kg: 1700", "mass_kg: -1700"), "--cycle", "udds"],
+        ["cfg.yaml", "body.mass_kg", "must be > 0", "-1700"],
+    ),
+    "missing column": (
+        lambda t: ["run", FOCUS_YAML, "--cycle", _csv(t, "time_s\n0\n1\n")],
+        ["trace.csv", "row 1", "speed column"],
+    ),
+    "nan": (
+        lambda t: ["run", FOCUS_YAML, "--cycle", _csv(t, "time_s,speed_kmh\n0,0\n1,nan\n")],
+        ["trace.csv", "row 3", "speed_kmh", "finite number"],
+    ),
+    "time not increasing": (
+        lambda t: ["run", FOCUS_YAML, "--cycle", _csv(t, "time_s,speed_kmh\n0,0\n2,5\n2,6\n")],
+        ["trace.csv", "row 4", "time_s must increase"],
+    ),
+    "negative speed": (
+        lambda t: ["run", FOCUS_YAML, "--cycle", _csv(t, "time_s,speed_mps\n0,0\n1,-3\n")],
+        ["trace.csv", "row 3", "speed_mps must be >= 0", "-3"],
+    ),
+    "unknown cycle": (
+        lambda t: ["run", FOCUS_YAML, "--cycle", "udsd"],
+        ["unknown cycle 'udsd'", "did you mean 'udds'"],
+    ),
 }
 
 

@@ -16,7 +16,7 @@ def _steady_chain(spec, speed_mps, grade_frac):
     m, rl = spec.body.mass_kg, spec.road_load
     theta = math.atan(grade_frac)
     force_n = (
-        0.5 * rl.air_density_kg_m3 * rl.drag_coefficient * rl.frontal_area_m2 * speed_mps**2
+        0.5 * rl.air_density_kg_m3 * rl.drag_coefficient * rl.frontal_area_m2 * speed_mps** 2
         + m * GRAVITY_MPS2 * (rl.rolling_resistance_coefficient * math.cos(theta) + math.sin(theta))
     )
     g, r, eta = spec.transmission.gear_ratio, spec.wheels.radius_m, spec.transmission.efficiency_pct / 100
@@ -31,9 +31,9 @@ def _steady_chain(spec, speed_mps, grade_frac):
     )
     dc_w = (torque_nm * w + loss_w) / (mo.inverter_efficiency_pct / 100) + spec.auxiliaries.power_w
     b = spec.battery
-    current_a = (b.open_circuit_voltage_v - math.sqrt(b.open_circuit_voltage_v**2 - 4 * b.internal_resistance_ohm * dc_w)) / (
-        2 * b.internal_resistance_ohm
-    )
+    current_a = (
+        b.open_circuit_voltage_v - math.sqrt(b.open_circuit_voltage_v**2 - 4 * b.internal_resistance_ohm * dc_w)
+    ) / (2 * b.internal_resistance_ohm)
     return force_n, force_n * speed_mps, dc_w, current_a
 
 
@@ -59,8 +59,8 @@ def test_constant_speed_flat_and_grade(focus, method, grade_frac):
 @pytest.mark.parametrize("grade_frac", [0.0, 0.05])
 def test_pid_alone_settles_on_the_steady_state(focus, grade_frac):
     # a PI(D) loop on a constant target: the integral takes up the road load, the error vanishes
-    summary, trace = run_one(focus, constant_cycle(20.0, 400.0, grade_frac), "forward")
-    force_n, wheel_w, dc_w, current_a = _steady_chain(focus, 20.0, grade_frac)
+    _, trace = run_one(focus, constant_cycle(20.0, 400.0, grade_frac), "forward")
+    force_n, _, _, current_a = _steady_chain(focus, 20.0, grade_frac)
     settled = slice(-500, None)  # the last 50 s
     assert trace["speed_mps"][settled] == pytest.approx(20.0, abs=1e-6)
     assert trace["tractive_force_n"][settled] == pytest.approx(force_n, rel=1e-6)
@@ -70,17 +70,21 @@ def test_pid_alone_settles_on_the_steady_state(focus, grade_frac):
 def test_battery_at_constant_power_follows_eq16(focus):
     # constant speed gives constant terminal power; eq. (16) gives the current, V = Voc - I R,
     # and eq. (17) the SOC after t seconds
-    summary, trace = run_one(focus, constant_cycle(25.0, 600.0), "backward")
+    _, trace = run_one(focus, constant_cycle(25.0, 600.0), "backward")
     power_w = trace["battery_power_w"][1:]
     assert np.ptp(power_w) < 1e-6 * power_w.mean()
     b = focus.battery
-    expected_i = (b.open_circuit_voltage_v - math.sqrt(b.open_circuit_voltage_v**2 - 4 * b.internal_resistance_ohm * power_w[0])) / (
-        2 * b.internal_resistance_ohm
-    )
+    expected_i = (
+        b.open_circuit_voltage_v - math.sqrt(b.open_circuit_voltage_v**2 - 4 * b.internal_resistance_ohm * power_w[0])
+    ) / (2 * b.internal_resistance_ohm)
     assert trace["battery_current_a"][1:] == pytest.approx(expected_i, rel=1e-12)
-    assert trace["battery_voltage_v"][1:] == pytest.approx(b.open_circuit_voltage_v - expected_i * b.internal_resistance_ohm)
+    assert trace["battery_voltage_v"][1:] == pytest.approx(
+        b.open_circuit_voltage_v - expected_i * b.internal_resistance_ohm
+    )
     assert trace["battery_loss_w"][1:] == pytest.approx(expected_i**2 * b.internal_resistance_ohm)
-    assert battery.current_a(power_w[0], b.open_circuit_voltage_v, b.internal_resistance_ohm) == pytest.approx(expected_i)
+    assert battery.current_a(power_w[0], b.open_circuit_voltage_v, b.internal_resistance_ohm) == pytest.approx(
+        expected_i
+    )
 
 
 def test_coast_down_matches_the_analytic_solution(focus):

@@ -28,7 +28,13 @@ def test_energy_ledger_closes(focus_runs, name, method):
     assert abs(s["ledger_residual_pct"]) < 0.1
     # and the wheel side: wheel energy = kinetic change + road-load work (+ what was not delivered)
     assert abs(s["mechanical_residual_kwh"]) < 1e-3 * s["wheel_traction_energy_kwh"]
-    for loss in ("motor_loss_kwh", "inverter_loss_kwh", "transmission_loss_kwh", "battery_loss_kwh", "friction_brake_kwh"):
+    for loss in (
+        "motor_loss_kwh",
+        "inverter_loss_kwh",
+        "transmission_loss_kwh",
+        "battery_loss_kwh",
+        "friction_brake_kwh",
+    ):
         assert s[loss] >= 0.0
 
 
@@ -58,7 +64,9 @@ def test_forward_converges_in_the_time_step(focus):
 
 def _summaries(specs, cycle, method):
     vehicle = vehicle_params(specs)
-    return simulate(method, vehicle, cycle_grid(method, cycle, specs[0].simulation.time_step_s), keep_traces=False).summary
+    return simulate(
+        method, vehicle, cycle_grid(method, cycle, specs[0].simulation.time_step_s), keep_traces=False
+    ).summary
 
 
 @pytest.mark.parametrize("method", ["backward", "forward"])
@@ -123,6 +131,6 @@ def test_a_full_battery_takes_no_charge_above_its_ceiling(focus, method):
     assert full.any() and not full[0]
     after = np.flatnonzero(full)[0] + 1
     assert np.all(trace["battery_power_w"][after:] >= -1e-6)  # no charging once full
-    assert np.all(trace["friction_brake_power_w"][after + 10:] > 0.0)
+    assert np.all(trace["friction_brake_power_w"][after + 10 :] > 0.0)
     assert np.all(trace["friction_brake_power_w"][1 : after - 10] < 1e-6)  # before: regen took it all
     assert abs(s["ledger_residual_pct"]) < 1e-6

@@ -43,7 +43,9 @@ class PidDriver:
     def pedal(self, error_mps: np.ndarray, feedforward_frac) -> np.ndarray:
         """Advance one step and return the pedal command in [-1, 1]  [-]; ``feedforward_frac`` may
         be None (no feed-forward)."""
-        raw = self._error_gain * error_mps + self.ki_per_m * self.integral_m - self._kd_per_step * self.previous_error_mps
+        raw = (
+            self._error_gain * error_mps + self.ki_per_m * self.integral_m - self._kd_per_step * self.previous_error_mps
+        )
         if feedforward_frac is not None:
             raw = raw + feedforward_frac
         command = np.minimum(np.maximum(raw, self._low), self._high)

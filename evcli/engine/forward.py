@@ -3,11 +3,11 @@ limits, and the speed follows from the net force.
 
 The loop advances all N vehicles of a batch together, one time step at a time (the target speed
 interpolated on the grid). Each step: the PID driver (paper eq. 1) sets the pedal u; u > 0 asks
-u x the traction torque limit at the current speed (its power part, P_max / w, read at the step's
-predicted mean speed so that the motor's power stays within P_max over the step), u < 0 asks u x the full-brake force (regen
-first, friction for the rest, which does not change the total force); the road loads (eqs.
-18-20) are taken at the current speed and the grade at the distance travelled; the acceleration
-integrates the speed, which never goes below zero. Powers, losses and SOC are then evaluated
+u x the traction limit at the current speed (the motor's power limit read again at the step's
+predicted mean speed, so that the motor stays within P_max over the step); u < 0 asks u x the
+full-brake force (regen first, friction for the rest, which does not change the total force); the
+road loads (eqs. 18-20) are taken at the current speed and the grade at the distance travelled;
+the acceleration integrates the speed, which never goes below zero. Powers, losses and SOC are then evaluated
 over the recorded steps with the same powertrain functions the backward engine uses. A battery
 that reaches its SOC floor is latched off from that step on, and that vehicle's loop is re-run.
 """

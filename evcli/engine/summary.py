@@ -60,6 +60,8 @@ def summarize(trace: Trace, vehicle: VehicleParams) -> dict[str, np.ndarray]:
         ),  # paper eq. (4)
         **{name: energy_kwh(c[column]) for name, column in LOSS_COLUMNS.items()},
         "aux_energy_kwh": energy_kwh(c["aux_power_w"]),
+        "motor_mech_out_kwh": energy_kwh(np.maximum(c["motor_mech_power_w"], 0.0)),
+        "motor_mech_in_kwh": energy_kwh(np.maximum(-c["motor_mech_power_w"], 0.0)),
     }
     out["regen_efficiency_pct"] = np.array(
         [
@@ -99,8 +101,10 @@ def _mechanics(trace: Trace, vehicle: VehicleParams, dt_s: float) -> dict[str, n
     out["kinetic_change_kwh"] = units.j_to_kwh(0.5 * vehicle.equivalent_mass_kg * (speed[-1] ** 2 - speed[0] ** 2))
     out["shortfall_energy_kwh"] = units.j_to_kwh(np.sum(c["force_shortfall_n"] * step_m, axis=0))
     wheel_kwh = units.j_to_kwh(np.sum(c["wheel_power_w"], axis=0) * dt_s)
-    out["mechanical_residual_kwh"] = wheel_kwh + out["shortfall_energy_kwh"] - (
-        out["aero_work_kwh"] + out["rolling_work_kwh"] + out["grade_work_kwh"] + out["kinetic_change_kwh"]
+    out["mechanical_residual_kwh"] = (
+        wheel_kwh
+        + out["shortfall_energy_kwh"]
+        - (out["aero_work_kwh"] + out["rolling_work_kwh"] + out["grade_work_kwh"] + out["kinetic_change_kwh"])
     )
     return out
 

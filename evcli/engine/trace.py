@@ -74,7 +74,10 @@ class StepInputs:
     def take(self, index) -> StepInputs:
         """The steps of the vehicles at ``index`` (columns of every array)."""
         return StepInputs(
-            *(None if getattr(self, f.name) is None else np.asarray(getattr(self, f.name))[:, index] for f in fields(self))
+            *(
+                None if getattr(self, f.name) is None else np.asarray(getattr(self, f.name))[:, index]
+                for f in fields(self)
+            )
         )
 
 
@@ -151,7 +154,9 @@ def _charge_limit_at_ceiling_w(flows: dict, soc: np.ndarray, vehicle: VehiclePar
     refused_step = np.diff(refused, axis=0, prepend=0.0)
     accepted_a = flows["battery_current_a"] + refused_step * vehicle.capacity_ah * 3600.0 / dt_s
     accepted_w = -(vehicle.open_circuit_voltage_v * accepted_a - vehicle.internal_resistance_ohm * accepted_a**2)
-    return np.where(refused_step > 0.0, np.clip(accepted_w, 0.0, vehicle.max_charge_power_w), vehicle.max_charge_power_w)
+    return np.where(
+        refused_step > 0.0, np.clip(accepted_w, 0.0, vehicle.max_charge_power_w), vehicle.max_charge_power_w
+    )
 
 
 def evaluate_steps(method: str, grid: CycleGrid, steps: StepInputs, vehicle: VehicleParams) -> Trace:

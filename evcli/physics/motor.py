@@ -27,7 +27,9 @@ def loss_power_w(torque_nm, speed_rad_s, copper_loss_coeff, iron_loss_coeff, win
 
 def electrical_power_w(torque_nm, speed_rad_s, copper_loss_coeff, iron_loss_coeff, windage_loss_coeff, constant_loss_w):
     """Electrical power into the motor, paper eqs. (6) and (8): T w + P_loss  [W]."""
-    loss_w = loss_power_w(torque_nm, speed_rad_s, copper_loss_coeff, iron_loss_coeff, windage_loss_coeff, constant_loss_w)
+    loss_w = loss_power_w(
+        torque_nm, speed_rad_s, copper_loss_coeff, iron_loss_coeff, windage_loss_coeff, constant_loss_w
+    )
     return torque_nm * speed_rad_s + loss_w
 
 

@@ -63,8 +63,9 @@ def split_wheel_force(
 
     ``limit_speed_mps`` is the speed at which the torque limits are read (the forward engine's
     current speed, the backward engine's mean speed over the step); ``mean_speed_mps`` is the speed
-    the step is travelled at; ``charge_limit_w`` the charging power the battery accepts [W, >= 0]. A battery that may not discharge feeds nothing: where regeneration
-    would still draw power (losses above the recovered power, at low speed) the motor is off.
+    the step is travelled at; ``charge_limit_w`` the charging power the battery accepts [W, >= 0].
+    A battery that may not discharge feeds nothing: where regeneration would still draw power
+    (losses above the recovered power, at low speed) the motor is off.
     """
     wanted_nm = transmission.motor_torque_from_wheel_force_nm(
         request_n, vehicle.gear_ratio, vehicle.wheel_radius_m, vehicle.transmission_efficiency
