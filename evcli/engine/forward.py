@@ -77,7 +77,6 @@ def forward_steps(vehicle: VehicleParams, grid: CycleGrid, latch_step=None) -> S
 
     # loop invariants, as (N,) arrays: array-array ufuncs are the cheapest numpy operations
     drive_n_per_nm = vehicle.gear_ratio * vehicle.transmission_efficiency / vehicle.wheel_radius_m
-    rad_s_per_mps = vehicle.gear_ratio / vehicle.wheel_radius_m
     inv_mass = 1.0 / vehicle.equivalent_mass_kg
     aero_n_per_v2 = 0.5 * vehicle.air_density_kg_m3 * vehicle.drag_coefficient * vehicle.frontal_area_m2
     rolling_flat_n = road_loads(np.zeros(n), np.zeros(n), True, vehicle)[1]
@@ -85,7 +84,6 @@ def forward_steps(vehicle: VehicleParams, grid: CycleGrid, latch_step=None) -> S
     dt_n = np.full(n, dt_s)
     half_dt_n = 0.5 * dt_n
     zero = np.zeros(n)
-    min_speed_mps = np.full(n, motor.MIN_SPEED_FOR_POWER_LIMIT_RAD_S) / rad_s_per_mps
     max_drive_n = vehicle.max_torque_nm * drive_n_per_nm
     max_drive_w = vehicle.max_power_w * vehicle.transmission_efficiency
 
@@ -112,13 +110,11 @@ def forward_steps(vehicle: VehicleParams, grid: CycleGrid, latch_step=None) -> S
         if battery_binds or any_latched:
             limit_nm = traction_torque_limit_nm(v, vehicle, (k < latch) if any_latched else True)
             drive_limit_n = limit_nm * drive_n_per_nm
-        else:  # motor.torque_limit_nm (eqs. 9-10) through eq. (11), as a wheel force: min(T G eta/r, P eta/v)
-            drive_limit_n = np.minimum(max_drive_n, max_drive_w / np.maximum(v, min_speed_mps))
-        drive_n = np.maximum(u, zero) * drive_limit_n
+        else:  # eqs. (9)-(10) carried to the wheel by eq. (11): min(T_max G eta / r, P_max eta / v)
+            drive_limit_n = motor.torque_limit_nm(v, max_drive_n, max_drive_w)
         # the power limit holds over the step: read it again at the mean speed the step is heading
         # for, predicted from the last step's acceleration
-        mid_mps = v + a * half_dt_n
-        drive_n = np.minimum(drive_n, max_drive_w / np.maximum(mid_mps, min_speed_mps))
+        drive_n = motor.torque_limit_nm(v + a * half_dt_n, np.maximum(u, zero) * drive_limit_n, max_drive_w)
         force_n = drive_n + np.minimum(u, zero) * brake_n
         a = (force_n - resist_n) * inv_mass
         v_next = v + a * dt_n
