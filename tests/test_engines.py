@@ -134,3 +134,31 @@ def test_a_full_battery_takes_no_charge_above_its_ceiling(focus, method):
     assert np.all(trace["friction_brake_power_w"][after + 10 :] > 0.0)
     assert np.all(trace["friction_brake_power_w"][1 : after - 10] < 1e-6)  # before: regen took it all
     assert abs(s["ledger_residual_pct"]) < 1e-6
+
+
+def test_column_sums_are_in_time_order_for_any_batch_width():
+    from evcli.engine.summary import SEQUENTIAL_SUM_MIN_COLUMNS, column_sum
+
+    rng = np.random.default_rng(7)
+    column = rng.normal(size=(13_691, 1)) * 1e3
+    sequential = np.add.accumulate(column, axis=0)[-1, 0]
+    for width in (1, 2, SEQUENTIAL_SUM_MIN_COLUMNS - 1, SEQUENTIAL_SUM_MIN_COLUMNS, 32, 33):
+        wide = np.repeat(column, width, axis=1)
+        assert np.all(column_sum(wide) == sequential), width
+
+
+@pytest.mark.parametrize("method", ["backward", "forward"])
+def test_batch_results_are_bit_for_bit_those_of_single_runs(focus, method):
+    # a mixed batch: one vehicle runs flat out of battery, the others do not
+    cycle = resolve_cycle("wltc")
+    specs = [
+        focus,
+        variant(focus, **{"battery.capacity_kwh": 2.0}),
+        variant(focus, **{"body.mass_kg": 2100.0}),
+        variant(focus, **{"driver.feedforward": True}),
+    ]
+    batch = _summaries(specs * 3, cycle, method)
+    for i, spec in enumerate(specs):
+        single = _summaries([spec], cycle, method)
+        for key, value in single.items():
+            assert np.array_equal(batch[key][i::4], np.repeat(value, 3), equal_nan=True), (i, key)

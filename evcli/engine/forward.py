@@ -92,7 +92,7 @@ def forward_steps(vehicle: VehicleParams, grid: CycleGrid, latch_step=None) -> S
     pedal, request, grade = (np.zeros((steps, n)) for _ in range(3))
     for record in (speed, pedal, request, grade):
         record.fill(0.0)
-    stops = {}  # step -> distance of the steps in which some vehicle came to a stop
+    stops = {}  # step -> (which vehicles came to a stop in it, their distance)
     target_rows = target[:, None]  # (1,)-row views: array-array ufuncs are cheaper than scalar-array
     speed[0] = target[0]
     distance_m = np.zeros(n)
@@ -107,11 +107,11 @@ def forward_steps(vehicle: VehicleParams, grid: CycleGrid, latch_step=None) -> S
             resist_n = aero_n_per_v2 * v * v + rolling_n + grade_n
         else:
             resist_n = aero_n_per_v2 * v * v + rolling_flat_n
-        if battery_binds or any_latched:
-            limit_nm = traction_torque_limit_nm(v, vehicle, (k < latch) if any_latched else True)
-            drive_limit_n = limit_nm * drive_n_per_nm
-        else:  # eqs. (9)-(10) carried to the wheel by eq. (11): min(T_max G eta / r, P_max eta / v)
-            drive_limit_n = motor.torque_limit_nm(v, max_drive_n, max_drive_w)
+        # eqs. (9)-(10) carried to the wheel by eq. (11): min(T_max G eta / r, P_max eta / v)
+        drive_limit_n = motor.torque_limit_nm(v, max_drive_n, max_drive_w)
+        if battery_binds or any_latched:  # the battery's limit only ever lowers it (np.minimum is exact)
+            battery_nm = traction_torque_limit_nm(v, vehicle, (k < latch) if any_latched else True)
+            drive_limit_n = np.minimum(drive_limit_n, battery_nm * drive_n_per_nm)
         # the power limit holds over the step: read it again at the mean speed the step is heading
         # for, predicted from the last step's acceleration
         drive_n = motor.torque_limit_nm(v + a * half_dt_n, np.maximum(u, zero) * drive_limit_n, max_drive_w)
@@ -124,7 +124,7 @@ def forward_steps(vehicle: VehicleParams, grid: CycleGrid, latch_step=None) -> S
             else:
                 stop_m = v * v / (2.0 * np.maximum(-a, 1e-12))
                 step_m = np.where(v_next < 0.0, stop_m, (v + v_next) * half_dt_n)
-                stops[k] = step_m
+                stops[k] = (v_next < 0.0, stop_m)
             v_next = np.maximum(v_next, zero)
         elif has_grade:
             step_m = (v + v_next) * half_dt_n
@@ -137,8 +137,8 @@ def forward_steps(vehicle: VehicleParams, grid: CycleGrid, latch_step=None) -> S
 
     start = speed[:-1]
     mean = 0.5 * (start + speed[1:])
-    for k, step_m in stops.items():
-        mean[k] = step_m / dt_s
+    for k, (stopped, stop_m) in stops.items():  # only the vehicles that stopped: the others keep their bits
+        mean[k, stopped] = stop_m[stopped] / dt_s
     can_discharge = np.arange(steps)[:, None] < latch[None, :]
     inputs = StepInputs(
         start_speed_mps=start,

@@ -65,9 +65,11 @@ def simulate(method: str, vehicle: VehicleParams, grid: CycleGrid, keep_traces: 
         part = vehicle.take(chunk)
         steps = loop_steps.take(chunk) if loop_steps is not None else backward_steps(part, grid)
         trace = evaluate_steps(method, grid, steps, part)
-        if np.any(trace.depleted_step >= 0):  # latch the batteries that reached their floor, re-run them
-            latch = np.where(trace.depleted_step >= 0, trace.depleted_step, grid.steps + 1)
-            trace = evaluate_steps(method, grid, engine(part, grid, latch), part)
+        depleted = np.flatnonzero(trace.depleted_step >= 0)
+        if depleted.size:  # latch the batteries that reached their floor and re-run those vehicles
+            rerun = engine(part.take(depleted), grid, trace.depleted_step[depleted])
+            steps = steps.with_vehicles(depleted, rerun)
+            trace = evaluate_steps(method, grid, steps, part)
         return summarize(trace, part), (trace if keep_traces else None)
 
     done = in_parallel(evaluate_chunk, range(0, vehicle.count, EVALUATION_CHUNK))

@@ -19,6 +19,19 @@ from evcli.physics.vehicle import VehicleParams
 
 SHORTFALL_TOLERANCE_N = 1.0  # a shortfall smaller than this is rounding, not a limit
 
+def column_sum(values: np.ndarray) -> np.ndarray:
+    """Sum down the time axis of a (T, N) array, always in time order, so that a vehicle gets the
+    same bits alone or in a batch. numpy sums a single contiguous column pairwise but several
+    columns row by row; narrow arrays are therefore accumulated explicitly (a test checks that the
+    two agree bit for bit)."""
+    if values.shape[1] < SEQUENTIAL_SUM_MIN_COLUMNS:
+        return np.add.accumulate(values, axis=0)[-1]
+    return np.add.reduce(values, axis=0)
+
+
+SEQUENTIAL_SUM_MIN_COLUMNS = 8
+
+
 LOSS_COLUMNS = {
     "motor_loss_kwh": "motor_loss_w",
     "inverter_loss_kwh": "inverter_loss_w",
@@ -34,7 +47,7 @@ def summarize(trace: Trace, vehicle: VehicleParams) -> dict[str, np.ndarray]:
     dt_s = trace.grid.time_step_s
 
     def energy_kwh(power_w) -> np.ndarray:
-        return units.j_to_kwh(np.sum(power_w, axis=0) * dt_s)
+        return units.j_to_kwh(column_sum(power_w) * dt_s)
 
     distance_km = c["distance_m"][-1] / units.M_PER_KM
     soc_pct = c["soc_pct"]
@@ -56,7 +69,7 @@ def summarize(trace: Trace, vehicle: VehicleParams) -> dict[str, np.ndarray]:
         "wheel_energy_kwh": energy_kwh(wheel_w),
         "wheel_traction_energy_kwh": energy_kwh(np.maximum(wheel_w, 0.0)),
         "available_braking_energy_kwh": units.j_to_kwh(
-            np.sum(np.maximum(-wheel_w, 0.0), axis=0) * dt_s
+            column_sum(np.maximum(-wheel_w, 0.0)) * dt_s
         ),  # paper eq. (4)
         **{name: energy_kwh(c[column]) for name, column in LOSS_COLUMNS.items()},
         "aux_energy_kwh": energy_kwh(c["aux_power_w"]),
@@ -96,11 +109,11 @@ def _mechanics(trace: Trace, vehicle: VehicleParams, dt_s: float) -> dict[str, n
         "rolling_work_kwh": c["rolling_force_n"],
         "grade_work_kwh": c["grade_force_n"],
     }
-    out = {name: units.j_to_kwh(np.sum(force_n * step_m, axis=0)) for name, force_n in work.items()}
+    out = {name: units.j_to_kwh(column_sum(force_n * step_m)) for name, force_n in work.items()}
     speed = c["speed_mps"]
     out["kinetic_change_kwh"] = units.j_to_kwh(0.5 * vehicle.equivalent_mass_kg * (speed[-1] ** 2 - speed[0] ** 2))
-    out["shortfall_energy_kwh"] = units.j_to_kwh(np.sum(c["force_shortfall_n"] * step_m, axis=0))
-    wheel_kwh = units.j_to_kwh(np.sum(c["wheel_power_w"], axis=0) * dt_s)
+    out["shortfall_energy_kwh"] = units.j_to_kwh(column_sum(c["force_shortfall_n"] * step_m))
+    wheel_kwh = units.j_to_kwh(column_sum(c["wheel_power_w"]) * dt_s)
     out["mechanical_residual_kwh"] = (
         wheel_kwh
         + out["shortfall_energy_kwh"]
@@ -116,7 +129,7 @@ def _tracking(trace: Trace, dt_s: float) -> dict[str, np.ndarray]:
     samples = outside.shape[0]
     schedule_m = trace.grid.distance_m[-1]
     return {
-        "speed_rms_error_kmh": np.sqrt(np.mean(error_kmh**2, axis=0)),
+        "speed_rms_error_kmh": np.sqrt(column_sum(error_kmh**2) / error_kmh.shape[0]),
         "speed_max_error_kmh": np.max(np.abs(error_kmh), axis=0),
         "epa_band_outside_s": outside.sum(axis=0) * dt_s,
         "epa_band_inside_pct": (1.0 - outside.sum(axis=0) / samples) * units.PCT_PER_FRAC,

@@ -71,6 +71,22 @@ class StepInputs:
     pedal_command_frac: np.ndarray | None  # the driver's pedal; None: the request's equivalent
     can_discharge: np.ndarray  # bool: False once the battery has reached its SOC floor
 
+    def with_vehicles(self, index, other: StepInputs) -> StepInputs:
+        """These steps with the vehicles at ``index`` replaced by ``other``'s."""
+        merged = {}
+        for f in fields(self):
+            mine, theirs = getattr(self, f.name), getattr(other, f.name)
+            if mine is None and theirs is None:
+                merged[f.name] = None
+                continue
+            if mine is None or theirs is None:
+                raise ValueError(f"cannot merge steps: {f.name} is missing on one side")
+            shape = (np.shape(theirs)[0], np.shape(self.start_speed_mps)[1])
+            values = np.array(np.broadcast_to(mine, shape))
+            values[:, index] = theirs
+            merged[f.name] = values
+        return StepInputs(**merged)
+
     def take(self, index) -> StepInputs:
         """The steps of the vehicles at ``index`` (columns of every array)."""
         return StepInputs(
