@@ -6,19 +6,24 @@ bad options or an internal error. User errors are one line on stderr, never a tr
 
 from __future__ import annotations
 
+import os
 import sys
+from contextlib import contextmanager
 from enum import StrEnum
 from pathlib import Path
 from typing import Annotated
 
 import typer
+from rich.console import Console
 from tabulate import tabulate
 
 from evcli import __version__, units
+from evcli.batch import DEFAULT_CYCLES, batch_files, plan_batch, run_batch
 from evcli.cycles import ALIASES, bundled_cycle_names, resolve_cycle
+from evcli.diff import diff_json, diff_markdown, diff_results, load_results
 from evcli.errors import ConfigError, EvsimError
-from evcli.output import write_folder
-from evcli.report import report_markdown, summary_json, trace_csv
+from evcli.output import staged_folder, write_folder, write_text_files
+from evcli.report import run_folder_files
 from evcli.resources import bundled_dir
 from evcli.runner import run_vehicle
 from evcli.spec import flatten_spec, load_spec
@@ -106,9 +111,7 @@ def run(
         methods = ("backward", "forward") if method is Method.both else (method.value,)
         target = out if out is not None else Path("outputs") / f"{config_path.stem}-{drive_cycle.name}"
         outcome = run_vehicle(spec, config, drive_cycle, methods)
-        files = {f"{m}.csv": trace_csv(outcome.trace(m)) for m in methods}
-        files["report.md"] = report_markdown(outcome)
-        files["summary.json"] = summary_json(outcome)
+        files = run_folder_files(outcome)
         replaced = write_folder(target, files, force=force)
     except EvsimError as exc:
         _fail(str(exc), exc.exit_code)
@@ -137,6 +140,109 @@ def run(
             typer.echo(f"evsim: not a valid cycle result: {problem}", err=True)
         if not allow_invalid:
             raise typer.Exit(1)
+
+
+@app.command()
+def batch(
+    configs: Annotated[list[str], typer.Argument(help="Vehicle config YAMLs (or bundled config names).")],
+    cycles: Annotated[str, typer.Option("--cycles", help="Comma-separated cycle names or CSV paths.")] = ",".join(
+        DEFAULT_CYCLES
+    ),
+    method: Annotated[Method, typer.Option("--method", "-m", help="Which engines to run.")] = Method.both,
+    out: Annotated[Path, typer.Option("--out", "-o", help="Batch output folder.")] = Path("outputs/batch"),
+    jobs: Annotated[
+        int, typer.Option("--jobs", "-j", min=1, help="Processes for independent cycles (default: one per core).")
+    ] = os.cpu_count() or 1,
+    force: Annotated[
+        bool, typer.Option("--force", help="Replace an --out folder that does not hold evsim results.")
+    ] = False,
+    allow_invalid: Annotated[
+        bool, typer.Option("--allow-invalid", help="Exit 0 even when some vehicle cannot follow some cycle.")
+    ] = False,
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar, no table; errors only.")] = False,
+) -> None:
+    """Run every config over every cycle into OUT/<config>-<cycle>/ (as 'evsim run' writes them),
+    plus OUT/summary.md, OUT/summary.csv and OUT/batch.json (what 'evsim diff' reads).
+
+    Every input is validated before anything is simulated. Configs sharing a cycle run through the
+    engines together; cycles run in parallel processes. Exit 1 if some run is not a valid cycle
+    result (unless --allow-invalid), 2 on bad input.
+    """
+    methods = ("backward", "forward") if method is Method.both else (method.value,)
+    names = [name.strip() for name in cycles.split(",") if name.strip()]
+    try:
+        plans = plan_batch(configs, names, resolve_config_path)
+        with staged_folder(out, force) as (staging, replaced), _progress_bar(len(plans), quiet) as advance:
+            documents = run_batch(plans, methods, staging, jobs, advance)
+            write_text_files(staging, batch_files(documents))
+    except EvsimError as exc:
+        _fail(str(exc), exc.exit_code)
+    if replaced[0] and not quiet:
+        typer.echo(f"evsim: replaced the earlier results in {out}", err=True)
+    if not quiet:
+        typer.echo((out / "summary.md").read_text().split("\n\n", 2)[2].split("\n\n")[0])
+        typer.echo(f"wrote {out}/ ({len(documents)} runs, summary.md, summary.csv, batch.json)")
+    invalid = [d for d in documents if not d["valid"]]
+    for d in invalid:
+        for problem in d["problems"]:
+            typer.echo(f"evsim: not a valid cycle result: {d['folder']}: {problem}", err=True)
+    if invalid and not allow_invalid:
+        raise typer.Exit(1)
+
+
+@contextmanager
+def _progress_bar(total: int, quiet: bool):
+    """A progress bar on stderr when it is a terminal; otherwise (or with --quiet) nothing."""
+    if quiet or not sys.stderr.isatty():
+        yield lambda done: None
+        return
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
+
+    with Progress(
+        "[progress.description]{task.description}",
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeElapsedColumn(),
+        console=Console(stderr=True),
+        transient=True,
+    ) as bar:
+        task = bar.add_task("simulating", total=total)
+        yield lambda done: bar.advance(task, done)
+
+
+class DiffFormat(StrEnum):
+    md = "md"
+    json = "json"
+
+
+@app.command()
+def diff(
+    a: Annotated[
+        str, typer.Argument(help="Old results: a run folder, a batch folder, or their summary.json / batch.json.")
+    ],
+    b: Annotated[str, typer.Argument(help="New results, the same kinds.")],
+    rtol: Annotated[float, typer.Option("--rtol", min=0.0, help="Relative tolerance.")] = 1e-6,
+    atol: Annotated[float, typer.Option("--atol", min=0.0, help="Absolute tolerance, in each metric's unit.")] = 1e-9,
+    metric: Annotated[
+        list[str] | None, typer.Option("--metric", help="Compare only these metrics (repeat the option).")
+    ] = None,
+    output_format: Annotated[DiffFormat, typer.Option("--format", help="Output format.")] = DiffFormat.md,
+) -> None:
+    """Compare two sets of evsim results metric by metric.
+
+    Prints each metric that changed (old, new, change) and marks those beyond tolerance
+    (|new - old| > atol + rtol |old|); says whether the config, the cycle or evsim itself changed.
+    Exit 0 if all are within tolerance, 1 if any is beyond or a run is on one side only, 2 on
+    bad input.
+    """
+    try:
+        result = diff_results(load_results(a), load_results(b), rtol, atol, metric)
+    except EvsimError as exc:
+        _fail(str(exc), exc.exit_code)
+    render = diff_json if output_format is DiffFormat.json else diff_markdown
+    typer.echo(render(result, rtol, atol), nl=False)
+    if result.failed:
+        raise typer.Exit(1)
 
 
 @app.command()

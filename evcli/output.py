@@ -1,8 +1,10 @@
-"""Writing a run's files: all or nothing, never mixed with an older run, never half-written.
+"""Writing results: all or nothing, never mixed with an older run, never half-written.
 
-Files are written into a temporary folder beside the target and moved into place with one
-rename. An existing evsim run folder (it has a ``summary.json`` written by evsim) is replaced, and
-the caller says so; any other existing, non-empty folder is refused unless ``force`` is given.
+Everything is written into a hidden staging folder beside the target and moved into place with
+one rename. An existing evsim result folder (a run's ``summary.json`` or a batch's
+``batch.json``, written by evsim) is replaced, and the caller says so; any other existing,
+non-empty folder is refused unless ``force`` is given. An interrupted write (an exception, Ctrl-C)
+removes the staging folder and leaves the target as it was.
 """
 
 from __future__ import annotations
@@ -11,19 +13,26 @@ import json
 import os
 import shutil
 import tempfile
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 from evcli.errors import OutputError
 
 RUN_SCHEMA = "evsim.run/1"
+BATCH_SCHEMA = "evsim.batch/1"
+_MARKERS = {"summary.json": RUN_SCHEMA, "batch.json": BATCH_SCHEMA}
 
 
-def is_evsim_run_folder(path: Path) -> bool:
-    """True if ``path`` holds a summary.json written by evsim."""
-    try:
-        return json.loads((path / "summary.json").read_text()).get("schema") == RUN_SCHEMA
-    except (OSError, ValueError, AttributeError):
-        return False
+def is_evsim_folder(path: Path) -> bool:
+    """True if ``path`` holds a run or batch written by evsim."""
+    for name, schema in _MARKERS.items():
+        try:
+            if json.loads((path / name).read_text()).get("schema") == schema:
+                return True
+        except (OSError, ValueError, AttributeError):
+            continue
+    return False
 
 
 def _umask() -> int:
@@ -32,20 +41,29 @@ def _umask() -> int:
     return mask
 
 
-def write_folder(target: Path, files: dict[str, str | bytes], force: bool = False) -> bool:
-    """Write ``files`` (name -> content) as the folder ``target``, atomically.
+def write_text_files(folder: Path, files: dict[str, str]) -> None:
+    """Write ``files`` (name -> text) into an existing folder, each flushed to disk."""
+    for name, content in files.items():
+        with open(folder / name, "w", encoding="utf-8", newline="\n") as f:
+            f.write(content)
+            f.flush()
+            os.fsync(f.fileno())
 
-    Returns True if an earlier run in ``target`` was replaced. Raises OutputError when the target
-    cannot be written or holds something that is not an evsim run (without ``force``).
+
+@contextmanager
+def staged_folder(target: Path, force: bool = False) -> Iterator[tuple[Path, list[bool]]]:
+    """Yield (staging folder, [replaced]) and, if the block succeeds, move it to ``target``.
+
+    ``replaced[0]`` is True afterwards if an earlier evsim result in ``target`` was replaced.
     """
     target = Path(target)
-    replaced = target.exists()
-    if replaced:
+    replaced = [target.exists()]
+    if replaced[0]:
         if not target.is_dir():
             raise OutputError(f"{target}: exists and is not a folder; choose another --out")
-        if any(target.iterdir()) and not is_evsim_run_folder(target) and not force:
+        if any(target.iterdir()) and not is_evsim_folder(target) and not force:
             raise OutputError(
-                f"{target}: folder exists and does not hold an evsim run; "
+                f"{target}: folder exists and does not hold evsim results; "
                 "pass --force to replace it, or choose another --out"
             )
     try:
@@ -55,13 +73,8 @@ def write_folder(target: Path, files: dict[str, str | bytes], force: bool = Fals
     except OSError as exc:
         raise OutputError(f"{target}: cannot write output ({exc.strerror or exc})") from None
     try:
-        for name, content in files.items():
-            mode = "wb" if isinstance(content, bytes) else "w"
-            with open(staging / name, mode, **({} if mode == "wb" else {"encoding": "utf-8", "newline": "\n"})) as f:
-                f.write(content)
-                f.flush()
-                os.fsync(f.fileno())
-        if replaced:
+        yield staging, replaced
+        if replaced[0]:
             old = Path(tempfile.mkdtemp(prefix=f".{target.name}.old-", dir=target.parent))
             os.rename(target, old / target.name)
             os.rename(staging, target)
@@ -74,4 +87,11 @@ def write_folder(target: Path, files: dict[str, str | bytes], force: bool = Fals
     except BaseException:
         shutil.rmtree(staging, ignore_errors=True)
         raise
-    return replaced
+
+
+def write_folder(target: Path, files: dict[str, str], force: bool = False) -> bool:
+    """Write ``files`` (name -> text) as the folder ``target``, atomically; True if an earlier
+    evsim result there was replaced."""
+    with staged_folder(target, force) as (staging, replaced):
+        write_text_files(staging, files)
+    return replaced[0]

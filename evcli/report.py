@@ -95,7 +95,7 @@ def summary_document(outcome: RunOutcome) -> dict:
             "duration_s": cycle.duration_s,
             "distance_km": cycle.distance_m / units.M_PER_KM,
         },
-        "time_step_s": {m: r.traces[0].grid.time_step_s for m, r in outcome.results.items()},
+        "time_step_s": {m: outcome.time_step_s(m) for m in outcome.results},
         "valid": outcome.valid,
         "problems": outcome.problems,
         "methods": {
@@ -103,6 +103,14 @@ def summary_document(outcome: RunOutcome) -> dict:
             for method in outcome.results
         },
     }
+
+
+def run_folder_files(outcome: RunOutcome) -> dict[str, str]:
+    """Every file of a run folder: <method>.csv, report.md, summary.json."""
+    files = {f"{m}.csv": trace_csv(outcome.trace(m)) for m in outcome.results}
+    files["report.md"] = report_markdown(outcome)
+    files["summary.json"] = summary_json(outcome)
+    return files
 
 
 def summary_json(outcome: RunOutcome) -> str:
@@ -167,7 +175,7 @@ def _vehicle_section(outcome: RunOutcome) -> list[str]:
 
 def _cycle_section(outcome: RunOutcome) -> list[str]:
     c = outcome.cycle
-    steps = ", ".join(f"{m} {r.traces[0].grid.time_step_s:g} s" for m, r in outcome.results.items())
+    steps = ", ".join(f"{m} {outcome.time_step_s(m):g} s" for m in outcome.results)
     rows = [
         ("Duration", f"{c.duration_s:g} s"),
         ("Distance", f"{c.distance_m / units.M_PER_KM:.4f} km"),

@@ -8,7 +8,7 @@ import numpy as np
 
 from evcli.cycles import DriveCycle
 from evcli.drive_quality import epa_band_outside
-from evcli.engine.params import vehicle_params
+from evcli.engine.params import common_time_step_s, vehicle_params
 from evcli.engine.run import METHODS, BatchResult, cycle_grid, simulate
 from evcli.engine.summary import SHORTFALL_TOLERANCE_N
 from evcli.spec import VehicleSpec
@@ -27,17 +27,23 @@ class Episode:
 
 @dataclass
 class RunOutcome:
+    """One vehicle's results over one cycle: vehicle ``index`` of each method's batch result."""
+
     spec: VehicleSpec
     config_label: str
     cycle: DriveCycle
     results: dict[str, BatchResult]
+    index: int = 0
     problems: list[str] = field(default_factory=list)
 
     def summary(self, method: str) -> dict[str, float]:
-        return self.results[method].summary_of(0)
+        return self.results[method].summary_of(self.index)
 
     def trace(self, method: str) -> dict[str, np.ndarray]:
-        return self.results[method].trace_of(0)
+        return self.results[method].trace_of(self.index)
+
+    def time_step_s(self, method: str) -> float:
+        return self.results[method].grid.time_step_s
 
     @property
     def valid(self) -> bool:
@@ -46,11 +52,21 @@ class RunOutcome:
 
 def run_vehicle(spec: VehicleSpec, config_label: str, cycle: DriveCycle, methods=METHODS) -> RunOutcome:
     """Simulate one vehicle over one cycle with each method and check the result's validity."""
-    vehicle = vehicle_params([spec])
-    results = {m: simulate(m, vehicle, cycle_grid(m, cycle, spec.simulation.time_step_s)) for m in methods}
-    outcome = RunOutcome(spec, config_label, cycle, results)
-    outcome.problems = validity_problems(outcome)
-    return outcome
+    return run_vehicles([spec], [config_label], cycle, methods)[0]
+
+
+def run_vehicles(specs, config_labels, cycle: DriveCycle, methods=METHODS) -> list[RunOutcome]:
+    """Simulate several vehicles over one cycle together, one batch per method (the engines'
+    batch dimension); each outcome is number for number that of its own ``run_vehicle``."""
+    vehicle = vehicle_params(specs)
+    time_step_s = common_time_step_s(specs)
+    results = {m: simulate(m, vehicle, cycle_grid(m, cycle, time_step_s)) for m in methods}
+    outcomes = []
+    for index, (spec, label) in enumerate(zip(specs, config_labels, strict=True)):
+        outcome = RunOutcome(spec, label, cycle, results, index)
+        outcome.problems = validity_problems(outcome)
+        outcomes.append(outcome)
+    return outcomes
 
 
 def validity_problems(outcome: RunOutcome) -> list[str]:
@@ -96,6 +112,6 @@ def limit_episodes(outcome: RunOutcome, method: str) -> list[Episode]:
     trace = outcome.trace(method)
     if method == "backward":
         return episodes(trace["force_shortfall_n"] > SHORTFALL_TOLERANCE_N, trace["time_s"], trace["force_shortfall_n"])
-    grid = outcome.results[method].traces[0].grid
+    grid = outcome.results[method].grid
     outside = epa_band_outside(trace["speed_mps"][:, None], grid.speed_mps, grid.time_step_s)[:, 0]
     return episodes(outside, trace["time_s"], np.abs(trace["speed_error_mps"]))

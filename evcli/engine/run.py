@@ -25,6 +25,7 @@ class BatchResult:
     """Results of N vehicles with one method: summary figures as (N,) arrays, traces if kept."""
 
     method: str
+    grid: CycleGrid
     summary: dict[str, np.ndarray]
     traces: list[Trace] | None  # one trace per chunk of vehicles
 
@@ -76,4 +77,4 @@ def simulate(method: str, vehicle: VehicleParams, grid: CycleGrid, keep_traces: 
     summaries = [summary for summary, _ in done]
     traces = [trace for _, trace in done]
     summary = {name: np.concatenate([s[name] for s in summaries]) for name in summaries[0]}
-    return BatchResult(method, summary, traces if keep_traces else None)
+    return BatchResult(method, grid, summary, traces if keep_traces else None)

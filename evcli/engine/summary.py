@@ -19,6 +19,7 @@ from evcli.physics.vehicle import VehicleParams
 
 SHORTFALL_TOLERANCE_N = 1.0  # a shortfall smaller than this is rounding, not a limit
 
+
 def column_sum(values: np.ndarray) -> np.ndarray:
     """Sum down the time axis of a (T, N) array, always in time order, so that a vehicle gets the
     same bits alone or in a batch. numpy sums a single contiguous column pairwise but several
@@ -68,9 +69,7 @@ def summarize(trace: Trace, vehicle: VehicleParams) -> dict[str, np.ndarray]:
         "regen_energy_kwh": energy_kwh(c["regen_power_w"]),
         "wheel_energy_kwh": energy_kwh(wheel_w),
         "wheel_traction_energy_kwh": energy_kwh(np.maximum(wheel_w, 0.0)),
-        "available_braking_energy_kwh": units.j_to_kwh(
-            column_sum(np.maximum(-wheel_w, 0.0)) * dt_s
-        ),  # paper eq. (4)
+        "available_braking_energy_kwh": units.j_to_kwh(column_sum(np.maximum(-wheel_w, 0.0)) * dt_s),  # paper eq. (4)
         **{name: energy_kwh(c[column]) for name, column in LOSS_COLUMNS.items()},
         "aux_energy_kwh": energy_kwh(c["aux_power_w"]),
         "motor_mech_out_kwh": energy_kwh(np.maximum(c["motor_mech_power_w"], 0.0)),

@@ -16,6 +16,9 @@ from evcli.physics import battery, brakes, motor, transmission
 from evcli.physics.vehicle import VehicleParams
 
 
+ROUNDING_REL = 1e-12  # relative differences below this are floating-point rounding
+
+
 @dataclass(frozen=True)
 class ForceSplit:
     """How a wheel-force request is met  [N, N m]."""
@@ -82,7 +85,9 @@ def split_wheel_force(
         torque_nm, vehicle.gear_ratio, vehicle.wheel_radius_m, vehicle.transmission_efficiency
     )
     friction_n = np.where(request_n < 0.0, np.maximum(motor_force_n - request_n, 0.0), 0.0)
-    shortfall_n = np.where(request_n > 0.0, np.maximum(request_n - motor_force_n, 0.0), 0.0)
+    # a shortfall only where a limit really bound (not where eq. 11 and its inverse differ by an ulp)
+    limited = (request_n > 0.0) & (torque_nm < wanted_nm * (1.0 - ROUNDING_REL))
+    shortfall_n = np.where(limited, np.maximum(request_n - motor_force_n, 0.0), 0.0)
     return ForceSplit(wanted_nm, traction_nm, torque_nm, motor_force_n, friction_n, shortfall_n)
 
 

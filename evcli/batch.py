@@ -1,0 +1,212 @@
+"""``evsim batch``: every config over every cycle, validated first, simulated together.
+
+Configs that share a cycle and a time step go through the engines as one batch (the batch
+dimension of both engines); different cycles run in separate processes. Each run's folder is
+exactly what ``evsim run`` writes; the batch adds summary.md, summary.csv and batch.json (every
+run's summary, the file ``evsim diff`` and the CI baseline read).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+
+from tabulate import tabulate
+
+from evcli import __version__
+from evcli.cycles import DriveCycle, resolve_cycle
+from evcli.errors import ConfigError, EvsimError
+from evcli.output import BATCH_SCHEMA, write_text_files
+from evcli.report import run_folder_files, summary_document
+from evcli.runner import run_vehicles
+from evcli.spec import VehicleSpec, load_spec
+
+DEFAULT_CYCLES = ("udds", "nedc", "wltp")
+
+# (summary key, column title, decimals) of summary.md
+TABLE_COLUMNS = [
+    ("distance_km", "km", 3),
+    ("consumption_kwh_per_100km", "kWh/100 km", 3),
+    ("soc_drop_pct", "SOC drop %", 3),
+    ("regen_efficiency_pct", "regen eff. %", 1),
+    ("motor_loss_kwh", "motor kWh", 4),
+    ("inverter_loss_kwh", "inverter kWh", 4),
+    ("transmission_loss_kwh", "gearbox kWh", 4),
+    ("battery_loss_kwh", "battery kWh", 4),
+    ("friction_brake_kwh", "friction kWh", 4),
+    ("aux_energy_kwh", "aux kWh", 4),
+]
+
+
+@dataclass(frozen=True)
+class PlannedRun:
+    """One config over one cycle, validated."""
+
+    config_label: str
+    spec: VehicleSpec
+    cycle: DriveCycle
+    folder: str
+
+
+def plan_batch(config_args: Sequence[str], cycle_names: Sequence[str], resolve_config) -> list[PlannedRun]:
+    """Validate every config and cycle before anything runs; the first problem is raised."""
+    problems: list[str] = []
+    specs: list[tuple[str, Path, VehicleSpec]] = []
+    for arg in config_args:
+        try:
+            path = resolve_config(arg)
+            specs.append((arg, path, load_spec(path)))
+        except EvsimError as exc:
+            problems.append(str(exc))
+    cycles = []
+    for name in cycle_names:
+        try:
+            cycles.append(resolve_cycle(name))
+        except EvsimError as exc:
+            problems.append(str(exc))
+    if problems:
+        more = (
+            f" (and {len(problems) - 1} more invalid input{'s' if len(problems) > 2 else ''})"
+            if len(problems) > 1
+            else ""
+        )
+        raise ConfigError(f"{problems[0]}{more}; nothing was simulated")
+    if not specs or not cycles:
+        raise ConfigError("a batch needs at least one config and one cycle")
+    stems: dict[str, str] = {}
+    for label, path, _ in specs:
+        if path.stem in stems and stems[path.stem] != label:
+            raise ConfigError(
+                f"{label} and {stems[path.stem]} would share run folders ({path.stem}-<cycle>); rename one"
+            )
+        stems[path.stem] = label
+    seen_cycles = {}
+    for cycle in cycles:
+        seen_cycles.setdefault(cycle.name, cycle)  # an alias given twice (wltp, wltc) runs once
+    return [
+        PlannedRun(label, spec, cycle, f"{path.stem}-{cycle.name}")
+        for cycle in seen_cycles.values()
+        for label, path, spec in specs
+    ]
+
+
+def _groups(plans: Sequence[PlannedRun]) -> list[list[PlannedRun]]:
+    """Runs that can share one engine batch: same cycle, same time step."""
+    groups: dict[tuple, list[PlannedRun]] = {}
+    for plan in plans:
+        groups.setdefault((plan.cycle.name, plan.spec.simulation.time_step_s), []).append(plan)
+    return list(groups.values())
+
+
+def _run_group(group: list[PlannedRun], methods: tuple[str, ...], staging: Path) -> list[dict]:
+    """Simulate a group together and write its run folders; returns their summary documents."""
+    outcomes = run_vehicles([p.spec for p in group], [p.config_label for p in group], group[0].cycle, methods)
+    documents = []
+    for plan, outcome in zip(group, outcomes, strict=True):
+        folder = staging / plan.folder
+        folder.mkdir()
+        write_text_files(folder, run_folder_files(outcome))
+        documents.append({"folder": plan.folder, **summary_document(outcome)})
+    return documents
+
+
+def run_batch(
+    plans: Sequence[PlannedRun],
+    methods: tuple[str, ...],
+    staging: Path,
+    jobs: int,
+    progress: Callable[[int], None] = lambda done: None,
+) -> list[dict]:
+    """Run every planned run into ``staging``; returns the summary documents in plan order."""
+    groups = _groups(plans)
+    documents: list[dict] = []
+    if jobs <= 1 or len(groups) == 1:
+        for group in groups:
+            documents += _run_group(group, methods, staging)
+            progress(len(group))
+    else:
+        with ProcessPoolExecutor(max_workers=min(jobs, len(groups))) as pool:
+            futures = [pool.submit(_run_group, group, methods, staging) for group in groups]
+            for group, future in zip(groups, futures, strict=True):
+                documents += future.result()
+                progress(len(group))
+    order = {plan.folder: i for i, plan in enumerate(plans)}
+    return sorted(documents, key=lambda d: order[d["folder"]])
+
+
+def batch_files(documents: list[dict]) -> dict[str, str]:
+    """summary.md, summary.csv and batch.json of a batch."""
+    return {
+        "summary.md": _summary_markdown(documents),
+        "summary.csv": _summary_csv(documents),
+        "batch.json": json.dumps({"schema": BATCH_SCHEMA, "evsim_version": __version__, "runs": documents}, indent=2)
+        + "\n",
+    }
+
+
+def _fwd_bwd_pct(document: dict) -> float | None:
+    methods = document["methods"]
+    if "forward" not in methods or "backward" not in methods:
+        return None
+    back, fwd = methods["backward"]["net_battery_energy_kwh"], methods["forward"]["net_battery_energy_kwh"]
+    return (fwd / back - 1.0) * 100.0 if back else None
+
+
+def _summary_markdown(documents: list[dict]) -> str:
+    headers = ["vehicle", "cycle", "method", *(title for _, title, _ in TABLE_COLUMNS), "fwd-bwd net %", "valid"]
+    rows = []
+    for d in documents:
+        difference = _fwd_bwd_pct(d)
+        for method, m in d["methods"].items():
+            cells = ["n/a" if m[key] is None else f"{m[key]:.{dec}f}" for key, _, dec in TABLE_COLUMNS]
+            rows.append(
+                [
+                    d["vehicle"]["name"],
+                    d["cycle"]["name"],
+                    method,
+                    *cells,
+                    "n/a" if difference is None else f"{difference:+.2f}",
+                    "yes" if d["valid"] else "no",
+                ]
+            )
+    table = tabulate(rows, headers=headers, tablefmt="github", disable_numparse=True)
+    invalid = [f"- `{d['folder']}`: {p}" for d in documents for p in d["problems"]]
+    lines = [
+        f"# evsim batch: {len(documents)} runs",
+        "",
+        f"evsim {__version__}. Each run's folder has its report.md.",
+        "",
+        table,
+        "",
+    ]
+    if invalid:
+        lines += ["## Not valid cycle results", "", *invalid, ""]
+    return "\n".join(lines)
+
+
+def _summary_csv(documents: list[dict]) -> str:
+    metrics = list(documents[0]["methods"][next(iter(documents[0]["methods"]))])
+    buffer = io.StringIO()
+    writer = csv.writer(buffer, lineterminator="\n")
+    writer.writerow(["folder", "vehicle", "config", "cycle", "method", "valid", "fwd_bwd_net_energy_pct", *metrics])
+    for d in documents:
+        difference = _fwd_bwd_pct(d)
+        for method, m in d["methods"].items():
+            writer.writerow(
+                [
+                    d["folder"],
+                    d["vehicle"]["name"],
+                    d["vehicle"]["config"],
+                    d["cycle"]["name"],
+                    method,
+                    d["valid"],
+                    "" if difference is None else repr(difference),
+                    *("" if m[k] is None else repr(m[k]) for k in metrics),
+                ]
+            )
+    return buffer.getvalue()

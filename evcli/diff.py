@@ -1,0 +1,258 @@
+"""``evsim diff``: compare two sets of results metric by metric, with tolerances.
+
+Either side may be a run folder (its summary.json), a batch folder (its batch.json) or one of
+those files. Two single runs are compared with each other whatever their names; otherwise runs
+are matched by <config file stem>/<cycle>. A metric is beyond tolerance when
+|new - old| > atol + rtol * |old|; a metric missing (None: not defined) on exactly one side is
+beyond tolerance too.
+"""
+
+from __future__ import annotations
+
+import difflib
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from tabulate import tabulate
+
+from evcli.errors import EvsimError
+from evcli.output import BATCH_SCHEMA, RUN_SCHEMA
+
+
+class DiffInputError(EvsimError):
+    """A diff input that is not evsim results, or results that cannot be compared."""
+
+
+@dataclass(frozen=True)
+class RunRecord:
+    key: str
+    document: dict
+
+    @property
+    def methods(self) -> dict[str, dict]:
+        return self.document["methods"]
+
+
+@dataclass(frozen=True)
+class ResultSet:
+    source: str
+    runs: dict[str, RunRecord]
+    single: bool
+
+
+@dataclass
+class Change:
+    run: str
+    method: str
+    metric: str
+    old: float | None
+    new: float | None
+    beyond: bool
+
+    @property
+    def absolute(self) -> float | None:
+        return None if self.old is None or self.new is None else self.new - self.old
+
+    @property
+    def relative_pct(self) -> float | None:
+        if self.absolute is None or self.old == 0:
+            return None
+        return self.absolute / abs(self.old) * 100.0
+
+
+@dataclass
+class DiffResult:
+    a: ResultSet
+    b: ResultSet
+    changes: list[Change] = field(default_factory=list)
+    only_a: list[str] = field(default_factory=list)
+    only_b: list[str] = field(default_factory=list)
+    provenance: dict[str, list[str]] = field(default_factory=dict)
+
+    @property
+    def beyond(self) -> list[Change]:
+        return [c for c in self.changes if c.beyond]
+
+    @property
+    def failed(self) -> bool:
+        return bool(self.beyond or self.only_a or self.only_b)
+
+
+def _read_json(path: Path) -> dict:
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError) as exc:
+        raise DiffInputError(f"{path}: cannot read ({exc})") from None
+    except ValueError as exc:
+        raise DiffInputError(f"{path}: not valid JSON ({exc})") from None
+    if not isinstance(data, dict):
+        raise DiffInputError(f"{path}: not an evsim summary (expected a JSON object)")
+    return data
+
+
+def _run_key(document: dict) -> str:
+    return f"{Path(document['vehicle']['config']).stem}/{document['cycle']['name']}"
+
+
+def load_results(path_arg: str) -> ResultSet:
+    """Read a run folder, a batch folder, or a summary.json / batch.json file."""
+    path = Path(path_arg)
+    if path.is_dir():
+        for name in ("batch.json", "summary.json"):
+            if (path / name).is_file():
+                path = path / name
+                break
+        else:
+            raise DiffInputError(f"{path_arg}: holds no evsim results (no summary.json or batch.json)")
+    elif not path.exists():
+        raise DiffInputError(f"{path_arg}: not found")
+    data = _read_json(path)
+    schema = data.get("schema")
+    if schema == RUN_SCHEMA:
+        documents, single = [data], True
+    elif schema == BATCH_SCHEMA:
+        documents, single = data.get("runs", []), False
+    elif isinstance(schema, str) and schema.startswith(("evsim.run/", "evsim.batch/")):
+        raise DiffInputError(f"{path}: schema {schema} is not one this evsim reads ({RUN_SCHEMA}, {BATCH_SCHEMA})")
+    else:
+        raise DiffInputError(f"{path}: not an evsim summary (no schema {RUN_SCHEMA} or {BATCH_SCHEMA})")
+    try:
+        runs = {_run_key(d): RunRecord(_run_key(d), d) for d in documents}
+    except (KeyError, TypeError) as exc:
+        raise DiffInputError(f"{path}: malformed evsim summary (missing {exc})") from None
+    return ResultSet(str(path_arg), runs, single)
+
+
+def _beyond(old, new, rtol: float, atol: float) -> bool:
+    if old is None or new is None:
+        return (old is None) != (new is None)
+    return abs(new - old) > atol + rtol * abs(old)
+
+
+def _provenance(a: dict, b: dict) -> list[str]:
+    notes = []
+    if a["vehicle"]["config_sha256"] != b["vehicle"]["config_sha256"]:
+        notes.append("config changed")
+    if a["cycle"]["sha256"] != b["cycle"]["sha256"]:
+        notes.append("cycle changed")
+    if a.get("evsim_version") != b.get("evsim_version"):
+        notes.append(f"evsim version changed ({a.get('evsim_version')} -> {b.get('evsim_version')})")
+    return notes
+
+
+def diff_results(a: ResultSet, b: ResultSet, rtol: float, atol: float, metrics: list[str] | None = None) -> DiffResult:
+    """Compare two result sets; raises DiffInputError when their schemas do not match."""
+    result = DiffResult(a, b)
+    if a.single and b.single:
+        (ka, ra), (kb, rb) = next(iter(a.runs.items())), next(iter(b.runs.items()))
+        pairs = [(ka if ka == kb else f"{ka} vs {kb}", ra, rb)]
+    else:
+        pairs = [(k, a.runs[k], b.runs[k]) for k in a.runs if k in b.runs]
+        result.only_a = [k for k in a.runs if k not in b.runs]
+        result.only_b = [k for k in b.runs if k not in a.runs]
+    known = set()
+    for key, ra, rb in pairs:
+        for method in sorted(set(ra.methods) | set(rb.methods)):
+            if method not in ra.methods or method not in rb.methods:
+                side = result.only_b if method not in ra.methods else result.only_a
+                side.append(f"{key} ({method})")
+                continue
+            ma, mb = ra.methods[method], rb.methods[method]
+            if set(ma) != set(mb):
+                extra = sorted(set(ma) ^ set(mb))
+                raise DiffInputError(f"{key} ({method}): the two summaries have different metrics ({', '.join(extra)})")
+            known |= set(ma)
+            for metric in metrics or list(ma):
+                if metric not in ma:
+                    continue
+                old, new = ma[metric], mb[metric]
+                if old == new or (old is not None and new is not None and math.isnan(old) and math.isnan(new)):
+                    continue
+                result.changes.append(Change(key, method, metric, old, new, _beyond(old, new, rtol, atol)))
+        notes = _provenance(ra.document, rb.document)
+        if notes:
+            result.provenance[key] = notes
+    for metric in metrics or []:
+        if known and metric not in known:
+            close = difflib.get_close_matches(metric, sorted(known), n=1)
+            hint = f"; did you mean '{close[0]}'?" if close else ""
+            raise DiffInputError(f"--metric {metric}: no such metric{hint}")
+    return result
+
+
+def _number(value) -> str:
+    return "n/a" if value is None else f"{value:.6g}"
+
+
+def diff_markdown(result: DiffResult, rtol: float, atol: float) -> str:
+    lines = [
+        f"# evsim diff: {result.a.source} -> {result.b.source}",
+        "",
+        f"Tolerance: rtol {rtol:g}, atol {atol:g}.",
+        "",
+    ]
+    for key, notes in result.provenance.items():
+        lines.append(f"- {key}: {', '.join(notes)}")
+    if result.provenance:
+        lines.append("")
+    if result.changes:
+        rows = [
+            [
+                c.run,
+                c.method,
+                c.metric,
+                _number(c.old),
+                _number(c.new),
+                _number(c.absolute),
+                "n/a" if c.relative_pct is None else f"{c.relative_pct:+.4g}",
+                "BEYOND" if c.beyond else "",
+            ]
+            for c in result.changes
+        ]
+        headers = ["run", "method", "metric", "old", "new", "change", "change %", "tolerance"]
+        lines += [tabulate(rows, headers=headers, tablefmt="github", disable_numparse=True), ""]
+    for label, runs in (("Only in " + result.a.source, result.only_a), ("Only in " + result.b.source, result.only_b)):
+        if runs:
+            lines += [f"{label}: {', '.join(runs)}", ""]
+    if not result.changes and not result.only_a and not result.only_b:
+        lines.append("No changes.")
+    else:
+        lines.append(
+            f"{len(result.changes)} metric{'s' if len(result.changes) != 1 else ''} changed, "
+            f"{len(result.beyond)} beyond tolerance; {len(result.only_a) + len(result.only_b)} run(s) on one side only."
+        )
+    return "\n".join(lines) + "\n"
+
+
+def diff_json(result: DiffResult, rtol: float, atol: float) -> str:
+    return (
+        json.dumps(
+            {
+                "a": result.a.source,
+                "b": result.b.source,
+                "rtol": rtol,
+                "atol": atol,
+                "failed": result.failed,
+                "provenance": result.provenance,
+                "only_a": result.only_a,
+                "only_b": result.only_b,
+                "changes": [
+                    {
+                        "run": c.run,
+                        "method": c.method,
+                        "metric": c.metric,
+                        "old": c.old,
+                        "new": c.new,
+                        "change": c.absolute,
+                        "change_pct": c.relative_pct,
+                        "beyond_tolerance": c.beyond,
+                    }
+                    for c in result.changes
+                ],
+            },
+            indent=2,
+        )
+        + "\n"
+    )
