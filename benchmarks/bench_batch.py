@@ -26,9 +26,7 @@ def main() -> None:
     evsim = [sys.executable, "-m", "evcli.cli"]
     configs = sorted(str(p.relative_to(REPO)) for p in (REPO / "configs").glob("*.yaml"))
     with tempfile.TemporaryDirectory() as tmp:
-        batch_s = min(
-            timed([*evsim, "batch", *configs, "--out", f"{tmp}/batch-{i}", "--quiet"]) for i in range(2)
-        )
+        batch_s = min(timed([*evsim, "batch", *configs, "--out", f"{tmp}/batch-{i}", "--quiet"]) for i in range(2))
         separate_s = 0.0
         for config in configs:
             for cycle in CYCLES:

@@ -27,10 +27,25 @@ def _heavier(tmp_path: Path, factor: float) -> Path:
 
 
 UNCHANGED_BY_MASS = {  # backward: the schedule's speeds do not depend on the mass
-    "distance_km", "duration_s", "initial_soc_pct", "aux_energy_kwh", "aero_work_kwh", "grade_work_kwh",
-    "kinetic_change_kwh", "speed_rms_error_kmh", "speed_max_error_kmh", "epa_band_outside_s",
-    "epa_band_inside_pct", "epa_longest_excursion_s", "distance_short_km", "shortfall_time_s", "shortfall_max_n",
-    "shortfall_energy_kwh", "first_shortfall_time_s", "soc_floor_time_s", "soc_floor_distance_km",
+    "distance_km",
+    "duration_s",
+    "initial_soc_pct",
+    "aux_energy_kwh",
+    "aero_work_kwh",
+    "grade_work_kwh",
+    "kinetic_change_kwh",
+    "speed_rms_error_kmh",
+    "speed_max_error_kmh",
+    "epa_band_outside_s",
+    "epa_band_inside_pct",
+    "epa_longest_excursion_s",
+    "distance_short_km",
+    "shortfall_time_s",
+    "shortfall_max_n",
+    "shortfall_energy_kwh",
+    "first_shortfall_time_s",
+    "soc_floor_time_s",
+    "soc_floor_distance_km",
 }
 ROUNDING_ONLY = {"ledger_residual_kwh", "ledger_residual_pct", "mechanical_residual_kwh"}
 DOWN_WITH_MASS = {"final_soc_pct", "range_km"}
@@ -90,7 +105,10 @@ def test_batch_equals_separate_runs_file_for_file(tmp_path):
 def test_diff_of_batches_lists_a_run_missing_on_one_side(tmp_path):
     full, part = tmp_path / "full", tmp_path / "part"
     focus, leaf = REPO / "configs" / "focus.yaml", REPO / "configs" / "leaf2013.yaml"
-    assert invoke("batch", focus, leaf, "--cycles", "ece15", "--out", full, "--quiet", "--method", "backward").exit_code == 0
+    assert (
+        invoke("batch", focus, leaf, "--cycles", "ece15", "--out", full, "--quiet", "--method", "backward").exit_code
+        == 0
+    )
     assert invoke("batch", focus, "--cycles", "ece15", "--out", part, "--quiet", "--method", "backward").exit_code == 0
     result = invoke("diff", full, part)
     assert result.exit_code == 1
@@ -112,7 +130,10 @@ def test_diff_refuses_summaries_with_different_metrics(tmp_path):
 @pytest.mark.parametrize(
     ("args", "expected"),
     [
-        (["batch", REPO / "configs" / "focus.yaml", "--cycles", "udds,nedcc"], ["unknown cycle 'nedcc'", "did you mean 'nedc'"]),
+        (
+            ["batch", REPO / "configs" / "focus.yaml", "--cycles", "udds,nedcc"],
+            ["unknown cycle 'nedcc'", "did you mean 'nedc'"],
+        ),
         (["diff", REPO / "configs", REPO / "configs"], ["holds no evsim results"]),
     ],
 )

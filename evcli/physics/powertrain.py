@@ -15,7 +15,6 @@ import numpy as np
 from evcli.physics import battery, brakes, motor, transmission
 from evcli.physics.vehicle import VehicleParams
 
-
 ROUNDING_REL = 1e-12  # relative differences below this are floating-point rounding
 
 
