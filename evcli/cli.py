@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
+import yaml
 from rich.console import Console
 from tabulate import tabulate
 
@@ -27,6 +28,7 @@ from evcli.report import run_folder_files
 from evcli.resources import bundled_dir
 from evcli.runner import run_vehicle
 from evcli.spec import flatten_spec, load_spec
+from evcli.sweep import SweepError, chunk_count, make_plan, plan_from_file, run_sweep
 
 app = typer.Typer(
     help="evsim: energy use of a battery-electric vehicle over a drive cycle, simulated backward "
@@ -208,6 +210,72 @@ def _progress_bar(total: int, quiet: bool):
     ) as bar:
         task = bar.add_task("simulating", total=total)
         yield lambda done: bar.advance(task, done)
+
+
+@app.command()
+def sweep(
+    target: Annotated[str, typer.Argument(help="Vehicle config YAML (or bundled name), or a sweep YAML file.")],
+    cycle: Annotated[str | None, typer.Option("--cycle", "-c", help="Cycle name or CSV path.")] = None,
+    vary: Annotated[
+        list[str] | None,
+        typer.Option("--vary", help="PATH=start:stop:count or PATH=a,b,c (repeat for a Cartesian product)."),
+    ] = None,
+    method: Annotated[Method, typer.Option("--method", "-m", help="Which engines to run.")] = Method.both,
+    samples: Annotated[
+        int | None, typer.Option("--samples", help="Draw this many Latin-hypercube variants inside the ranges.")
+    ] = None,
+    seed: Annotated[int, typer.Option("--seed", help="Seed of --samples.")] = 0,
+    out: Annotated[Path | None, typer.Option("--out", "-o", help="Default: outputs/<config>-<cycle>-sweep.")] = None,
+    traces: Annotated[bool, typer.Option("--traces", help="Also write every variant's trace CSV (large).")] = False,
+    force: Annotated[
+        bool, typer.Option("--force", help="Replace an --out folder that does not hold evsim results.")
+    ] = False,
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar, no summary; errors only.")] = False,
+) -> None:
+    """Run many variants of one vehicle through the vectorised engines; write sweep.csv (one row per
+    variant: its values and every summary metric), sweep.md (spread, best and worst, sensitivity)
+    and sweep.json.
+
+    PATH is a numeric field by its dotted path, as 'evsim validate' prints it. Invalid variants are
+    listed (index, values, reason) and not simulated; the others run. Exit 2 on bad input.
+    """
+    methods = ("backward", "forward") if method is Method.both else (method.value,)
+    try:
+        target_path = Path(target)
+        if target_path.suffix in (".yaml", ".yml") and target_path.is_file() and _is_sweep_file(target_path):
+            plan = plan_from_file(target_path, resolve_config_path, method.value)
+        else:
+            if cycle is None:
+                raise SweepError("--cycle is required (or give a sweep YAML file)")
+            config_path = resolve_config_path(target)
+            plan = make_plan(target, config_path, cycle, vary or [], methods, samples, seed)
+        target_out = out or Path("outputs") / f"{Path(plan.config_label).stem}-{plan.cycle.name}-sweep"
+        if traces and not quiet:
+            typer.echo("evsim: --traces writes one CSV per variant and method; this can be very large", err=True)
+        with (
+            staged_folder(target_out, force) as (staging, replaced),
+            _progress_bar(chunk_count(plan), quiet) as advance,
+        ):
+            done = run_sweep(plan, staging, traces, advance)
+            write_text_files(staging, done["files"])
+    except EvsimError as exc:
+        _fail(str(exc), exc.exit_code)
+    if replaced[0] and not quiet:
+        typer.echo(f"evsim: replaced the earlier results in {target_out}", err=True)
+    for index, reason in done["problems"][:10]:
+        typer.echo(f"evsim: variant {index} is invalid and was not simulated: {reason}", err=True)
+    if len(done["problems"]) > 10:
+        typer.echo(f"evsim: ... and {len(done['problems']) - 10} more invalid variants (see sweep.md)", err=True)
+    if not quiet:
+        typer.echo(f"{done['valid']} of {done['count']} variants simulated; wrote {target_out}/ (sweep.csv, sweep.md)")
+
+
+def _is_sweep_file(path: Path) -> bool:
+    try:
+        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except (OSError, yaml.YAMLError):
+        return False
+    return isinstance(data, dict) and "vary" in data
 
 
 class DiffFormat(StrEnum):

@@ -6,7 +6,7 @@ import pytest
 
 from evcli.cycles import bundled_cycle_names, resolve_cycle
 from evcli.engine.params import vehicle_params
-from evcli.engine.run import EVALUATION_CHUNK, cycle_grid, simulate
+from evcli.engine.run import cycle_grid, evaluation_chunk, simulate
 from tests.conftest import constant_cycle, run_one, variant
 
 
@@ -73,7 +73,7 @@ def _summaries(specs, cycle, method):
 def test_batch_of_identical_vehicles_equals_the_single_run(focus, method):
     cycle = resolve_cycle("nedc")
     single = _summaries([focus], cycle, method)
-    count = EVALUATION_CHUNK + 3  # more than one evaluation chunk
+    count = evaluation_chunk(cycle_grid(method, cycle, focus.simulation.time_step_s)) + 3  # two chunks
     batch = _summaries([focus] * count, cycle, method)
     for key, value in single.items():
         atol = 1e-12 if "residual" in key else 1e-15  # residuals are rounding: summation order shows

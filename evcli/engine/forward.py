@@ -22,11 +22,11 @@ from evcli.engine.backward import schedule_request_n
 from evcli.engine.parallel import in_parallel
 from evcli.engine.trace import StepInputs, equivalent_pedal_frac, road_loads
 from evcli.physics import motor, transmission
-from evcli.physics.powertrain import traction_torque_limit_nm
+from evcli.physics.powertrain import battery_limits_traction, traction_torque_limit_nm
 from evcli.physics.vehicle import VehicleParams
 
 FEEDFORWARD_CHUNK = 16  # vehicles whose feed-forward is computed together
-SPEED_HEADROOM_MPS = 10.0  # above the cycle's top speed, for the check that the battery limit cannot bind
+SPEED_HEADROOM_MPS = 10.0  # above the cycle's top speed: the forward vehicle may overshoot it a little
 
 
 def feedforward_pedal_frac(vehicle: VehicleParams, grid: CycleGrid) -> np.ndarray:
@@ -48,16 +48,6 @@ def feedforward_pedal_frac(vehicle: VehicleParams, grid: CycleGrid) -> np.ndarra
     return pedal
 
 
-def battery_can_limit_traction(vehicle: VehicleParams, top_speed_mps: float) -> bool:
-    """True if, anywhere up to ``top_speed_mps``, the battery's power (eq. 15) caps the motor's
-    torque envelope for some vehicle; if not, the loop may use the envelope alone, exactly."""
-    speed_mps = np.linspace(0.0, top_speed_mps, 512)[:, None]
-    limit_nm = traction_torque_limit_nm(speed_mps, vehicle, True)
-    speed_rad_s = transmission.motor_speed_rad_s(speed_mps, vehicle.gear_ratio, vehicle.wheel_radius_m)
-    envelope_nm = motor.torque_limit_nm(speed_rad_s, vehicle.max_torque_nm, vehicle.max_power_w)
-    return bool(np.any(limit_nm < envelope_nm))
-
-
 def forward_steps(vehicle: VehicleParams, grid: CycleGrid, latch_step=None) -> StepInputs:
     """The forward engine's steps for N vehicles, shape (steps, N): the closed loop, run.
 
@@ -70,7 +60,7 @@ def forward_steps(vehicle: VehicleParams, grid: CycleGrid, latch_step=None) -> S
     n, steps, dt_s = vehicle.count, grid.steps, grid.time_step_s
     target = grid.speed_mps
     driver = PidDriver.start(vehicle.kp_per_mps, vehicle.ki_per_m, vehicle.kd_s_per_m, dt_s)
-    battery_binds = battery_can_limit_traction(vehicle, float(target.max()) + SPEED_HEADROOM_MPS)
+    battery_binds = battery_limits_traction(vehicle, float(target.max()) + SPEED_HEADROOM_MPS)
     any_latched = bool(np.any(latch <= steps))
     has_grade = grid.cycle.has_grade
     schedule_distance_m = grid.distance_m
@@ -89,8 +79,9 @@ def forward_steps(vehicle: VehicleParams, grid: CycleGrid, latch_step=None) -> S
 
     # per-step records, touched once up front so that the loop's row writes stay cheap
     speed = np.zeros((steps + 1, n))
-    pedal, request, grade = (np.zeros((steps, n)) for _ in range(3))
-    for record in (speed, pedal, request, grade):
+    pedal, request = np.zeros((steps, n)), np.zeros((steps, n))
+    grade = np.zeros((steps, n)) if has_grade else np.broadcast_to(0.0, (steps, n))
+    for record in (speed, pedal, request, grade if has_grade else speed):
         record.fill(0.0)
     stops = {}  # step -> (which vehicles came to a stop in it, their distance)
     target_rows = target[:, None]  # (1,)-row views: array-array ufuncs are cheaper than scalar-array

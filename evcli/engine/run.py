@@ -17,7 +17,7 @@ from evcli.physics.vehicle import VehicleParams
 
 METHODS = ("backward", "forward")
 ENGINES = {"backward": backward_steps, "forward": forward_steps}
-EVALUATION_CHUNK = 32  # vehicles evaluated together: keeps the temporaries of the evaluation in cache
+EVALUATION_CHUNK_VALUES = 450_000  # values per array of an evaluation chunk: keeps the temporaries in cache
 
 
 @dataclass(frozen=True)
@@ -55,25 +55,32 @@ def cycle_grid(method: str, cycle: DriveCycle, time_step_s: float) -> CycleGrid:
     return cycle.on_grid(time_step_s)
 
 
+def evaluation_chunk(grid: CycleGrid) -> int:
+    """Vehicles evaluated together on a grid (at least 8, so that column sums run row-wise)."""
+    return max(8, EVALUATION_CHUNK_VALUES // (grid.steps + 1))
+
+
 def simulate(method: str, vehicle: VehicleParams, grid: CycleGrid, keep_traces: bool = True) -> BatchResult:
     """Simulate N vehicles with ``method`` ('backward' or 'forward')."""
     engine = ENGINES[method]
     # the forward loop advances the whole batch together; backward steps are computed per chunk
     loop_steps = forward_steps(vehicle, grid) if method == "forward" else None
 
+    width = evaluation_chunk(grid)
+
     def evaluate_chunk(first: int) -> tuple[dict, Trace]:
-        chunk = slice(first, min(first + EVALUATION_CHUNK, vehicle.count))
+        chunk = slice(first, min(first + width, vehicle.count))
         part = vehicle.take(chunk)
         steps = loop_steps.take(chunk) if loop_steps is not None else backward_steps(part, grid)
-        trace = evaluate_steps(method, grid, steps, part)
+        trace = evaluate_steps(method, grid, steps, part, full=keep_traces)
         depleted = np.flatnonzero(trace.depleted_step >= 0)
         if depleted.size:  # latch the batteries that reached their floor and re-run those vehicles
             rerun = engine(part.take(depleted), grid, trace.depleted_step[depleted])
             steps = steps.with_vehicles(depleted, rerun)
-            trace = evaluate_steps(method, grid, steps, part)
+            trace = evaluate_steps(method, grid, steps, part, full=keep_traces)
         return summarize(trace, part), (trace if keep_traces else None)
 
-    done = in_parallel(evaluate_chunk, range(0, vehicle.count, EVALUATION_CHUNK))
+    done = in_parallel(evaluate_chunk, range(0, vehicle.count, width))
     summaries = [summary for summary, _ in done]
     traces = [trace for _, trace in done]
     summary = {name: np.concatenate([s[name] for s in summaries]) for name in summaries[0]}

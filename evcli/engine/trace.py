@@ -175,13 +175,17 @@ def _charge_limit_at_ceiling_w(flows: dict, soc: np.ndarray, vehicle: VehiclePar
     )
 
 
-def evaluate_steps(method: str, grid: CycleGrid, steps: StepInputs, vehicle: VehicleParams) -> Trace:
-    """Turn an engine's per-step decisions into the full trace, with the shared powertrain."""
+def evaluate_steps(method: str, grid: CycleGrid, steps: StepInputs, vehicle: VehicleParams, full: bool = True) -> Trace:
+    """Turn an engine's per-step decisions into the trace, with the shared powertrain.
+
+    ``full=False`` leaves out the columns that only a written trace shows (pedal positions, grade,
+    acceleration, inertia force); every summary figure is still there.
+    """
     dt_s = grid.time_step_s
     if steps.aero_force_n is None:
         aero_n, rolling_n, grade_n = road_loads(steps.start_speed_mps, steps.grade_frac, True, vehicle)
         steps = replace(steps, aero_force_n=aero_n, rolling_force_n=rolling_n, grade_force_n=grade_n)
-    if steps.acceleration_mps2 is None:
+    if full and steps.acceleration_mps2 is None:
         resist_n = steps.aero_force_n + steps.rolling_force_n + steps.grade_force_n
         steps = replace(steps, acceleration_mps2=(steps.request_force_n - resist_n) / vehicle.equivalent_mass_kg)
     split, flows, soc = _flows_and_soc(steps, vehicle, dt_s, vehicle.max_charge_power_w)
@@ -210,25 +214,32 @@ def evaluate_steps(method: str, grid: CycleGrid, steps: StepInputs, vehicle: Veh
         "distance_m": distance,
         "soc_pct": soc_pct,
     }
-    pedal = steps.pedal_command_frac
-    if pedal is None:
-        pedal = equivalent_pedal_frac(steps.request_force_n, split.wanted_torque_nm, split.traction_limit_nm, vehicle)
     per_step = {
-        "acceleration_mps2": steps.acceleration_mps2,
-        "grade_pct": steps.grade_frac * units.PCT_PER_FRAC,
-        "pedal_command_frac": pedal,
-        "accelerator_pos_frac": np.maximum(pedal, 0.0),
-        "brake_pos_frac": np.maximum(-pedal, 0.0),
         "aero_force_n": steps.aero_force_n,
         "rolling_force_n": steps.rolling_force_n,
         "grade_force_n": steps.grade_force_n,
-        "inertia_force_n": vehicle.equivalent_mass_kg * steps.acceleration_mps2,
         **flows,
     }
+    if full:
+        pedal = steps.pedal_command_frac
+        if pedal is None:
+            pedal = equivalent_pedal_frac(
+                steps.request_force_n, split.wanted_torque_nm, split.traction_limit_nm, vehicle
+            )
+        per_step.update(
+            {
+                "acceleration_mps2": steps.acceleration_mps2,
+                "grade_pct": steps.grade_frac * units.PCT_PER_FRAC,
+                "pedal_command_frac": pedal,
+                "accelerator_pos_frac": np.maximum(pedal, 0.0),
+                "brake_pos_frac": np.maximum(-pedal, 0.0),
+                "inertia_force_n": vehicle.equivalent_mass_kg * steps.acceleration_mps2,
+            }
+        )
+        missing = set(TRACE_COLUMNS) - set(states) - set(per_step)
+        assert not missing, missing
     shape = (grid.steps, n)
     per_step = {name: np.broadcast_to(values, shape) for name, values in per_step.items()}
-    missing = set(TRACE_COLUMNS) - set(states) - set(per_step)
-    assert not missing, missing
     return Trace(method, grid, states, per_step, vehicle.open_circuit_voltage_v, depleted_step)
 
 

@@ -1,0 +1,442 @@
+"""``evsim sweep``: many variants of one vehicle through the vectorised engines.
+
+A sweep varies numeric spec fields by their dotted paths (as ``evsim validate`` prints them):
+``PATH=start:stop:count`` (count points from start to stop, both included) or ``PATH=a,b,c``.
+Several varied fields give their Cartesian product; ``samples`` draws that many Latin-hypercube
+variants inside the ranges instead (a list is sampled among its values). Every variant is
+validated like a config; invalid ones are listed with their index and values and not simulated.
+Variants run in chunks through the batch dimension of the engines, so memory stays bounded and
+only summaries are kept (full traces only when asked for).
+"""
+
+from __future__ import annotations
+
+import csv
+import difflib
+import io
+import itertools
+import json
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import yaml
+from pydantic import BaseModel, ValidationError
+from tabulate import tabulate
+
+from evcli import __version__
+from evcli.cycles import DriveCycle, resolve_cycle
+from evcli.engine.params import params_from_columns, spec_columns
+from evcli.engine.run import cycle_grid, simulate
+from evcli.errors import ConfigError, EvsimError
+from evcli.report import trace_csv
+from evcli.spec import VehicleSpec, _format_error, flatten_spec, load_spec
+
+SWEEP_SCHEMA = "evsim.sweep/1"
+CHUNK_VEHICLES = {"forward": 500, "backward": 20_000}  # variants per engine call: bounds the memory
+KEY_METRICS = [
+    "net_battery_energy_kwh",
+    "consumption_kwh_per_100km",
+    "range_km",
+    "final_soc_pct",
+    "regen_efficiency_pct",
+    "motor_loss_kwh",
+    "transmission_loss_kwh",
+    "battery_loss_kwh",
+    "friction_brake_kwh",
+    "speed_rms_error_kmh",
+]
+
+
+class SweepError(EvsimError):
+    """A sweep that cannot be set up (bad --vary, bad sweep file)."""
+
+
+@dataclass(frozen=True)
+class Vary:
+    """One varied field: its grid values, and the interval it is sampled in."""
+
+    path: str
+    values: np.ndarray
+    is_range: bool
+
+    @property
+    def low(self) -> float:
+        return float(self.values.min())
+
+    @property
+    def high(self) -> float:
+        return float(self.values.max())
+
+
+@dataclass(frozen=True)
+class SweepPlan:
+    config_label: str
+    spec: VehicleSpec
+    cycle: DriveCycle
+    methods: tuple[str, ...]
+    varies: list[Vary]
+    samples: int | None
+    seed: int
+
+
+def _numeric_paths(spec: VehicleSpec) -> dict[str, np.ndarray]:
+    return spec_columns([spec])
+
+
+def _number(text: str, where: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise SweepError(f"{where}: '{text.strip()}' is not a number") from None
+    if not np.isfinite(value):
+        raise SweepError(f"{where}: '{text.strip()}' is not a finite number")
+    return value
+
+
+def parse_vary(text: str, spec: VehicleSpec) -> Vary:
+    """``PATH=start:stop:count`` or ``PATH=a,b,c``, checked against the spec's numeric fields."""
+    where = f"--vary {text}"
+    path, sep, values_text = text.partition("=")
+    path = path.strip()
+    if not sep or not values_text.strip():
+        raise SweepError(f"{where}: expected PATH=start:stop:count or PATH=a,b,c")
+    columns = _numeric_paths(spec)
+    if path not in columns:
+        known = list(flatten_spec(spec))
+        if path in known:
+            raise SweepError(f"{where}: {path} is not a numeric field")
+        close = difflib.get_close_matches(path, [p for p in columns if columns[p].dtype != bool], n=1)
+        hint = f"; did you mean '{close[0]}'?" if close else ""
+        raise SweepError(f"{where}: unknown field '{path}'{hint}")
+    if columns[path].dtype == bool:
+        raise SweepError(f"{where}: {path} is not a numeric field (it is true/false)")
+    if ":" in values_text:
+        parts = values_text.split(":")
+        if len(parts) != 3:
+            raise SweepError(f"{where}: a range is start:stop:count")
+        start, stop = _number(parts[0], where), _number(parts[1], where)
+        try:
+            count = int(parts[2])
+        except ValueError:
+            raise SweepError(f"{where}: count '{parts[2].strip()}' is not a whole number") from None
+        if count < 1:
+            raise SweepError(f"{where}: the range has no points (count {count}); give a count >= 1")
+        values = np.linspace(start, stop, count)
+        is_range = True
+    else:
+        values = np.array([_number(part, where) for part in values_text.split(",")])
+        is_range = False
+    vary = Vary(path, values, is_range)
+    _check_each_value(vary, spec, where)
+    return vary
+
+
+def _section_model(section: str) -> type[BaseModel]:
+    return VehicleSpec.model_fields[section].annotation
+
+
+def _check_each_value(vary: Vary, spec: VehicleSpec, where: str) -> None:
+    """A value outside the field's own bounds is bad input (cross-field checks are per variant)."""
+    section, field = vary.path.split(".", 1)
+    base = spec.model_dump()[section]
+    for value in np.unique(vary.values):
+        try:
+            _section_model(section).model_validate({**base, field: float(value)})
+        except ValidationError as exc:
+            for error in exc.errors():
+                if tuple(error["loc"]) == (field,):
+                    message = _format_error("x", {**error, "loc": (section, field)}).split(": ", 2)[2]
+                    raise SweepError(f"{where}: {vary.path}: {message}") from None
+
+
+def variant_table(varies: list[Vary], samples: int | None, seed: int) -> dict[str, np.ndarray]:
+    """The varied values of every variant: the Cartesian product, or a Latin hypercube sample."""
+    if samples is None:
+        grid = list(itertools.product(*(v.values for v in varies)))
+        stacked = np.array(grid, dtype=float).reshape(len(grid), len(varies))
+        return {v.path: stacked[:, i] for i, v in enumerate(varies)}
+    rng = np.random.default_rng(seed)
+    table = {}
+    for vary in varies:
+        strata = (rng.permutation(samples) + rng.random(samples)) / samples  # one sample in each of N strata
+        if vary.is_range:
+            table[vary.path] = vary.low + strata * (vary.high - vary.low)
+        else:
+            table[vary.path] = vary.values[np.minimum((strata * len(vary.values)).astype(int), len(vary.values) - 1)]
+    return table
+
+
+def validate_variants(spec: VehicleSpec, table: dict[str, np.ndarray]) -> tuple[np.ndarray, list[tuple[int, str]]]:
+    """(valid mask, [(variant index, first problem)]): each spec section a variant touches is
+    validated once per distinct combination of its varied values."""
+    count = len(next(iter(table.values())))
+    valid = np.ones(count, dtype=bool)
+    problems: dict[int, str] = {}
+    base = spec.model_dump()
+    sections: dict[str, list[str]] = {}
+    for path in table:
+        sections.setdefault(path.split(".", 1)[0], []).append(path)
+    for section, paths in sections.items():
+        stacked = np.column_stack([table[p] for p in paths])
+        combos, inverse = np.unique(stacked, axis=0, return_inverse=True)
+        inverse = np.asarray(inverse).reshape(-1)
+        for c, combo in enumerate(combos):
+            data = {**base[section], **{p.split(".", 1)[1]: float(x) for p, x in zip(paths, combo, strict=True)}}
+            try:
+                _section_model(section).model_validate(data)
+            except ValidationError as exc:
+                error = exc.errors()[0]
+                message = _format_error("x", {**error, "loc": (section, *error["loc"])}).split(": ", 1)[1]
+                for index in np.flatnonzero(inverse == c):
+                    valid[index] = False
+                    problems.setdefault(int(index), message)
+    return valid, sorted(problems.items())
+
+
+def load_sweep_file(path: Path) -> dict:
+    """A sweep written as YAML: config, cycle, vary (path: spec), optional method, samples, seed."""
+    try:
+        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise SweepError(f"{path}: cannot read ({exc.strerror or exc})") from None
+    except yaml.YAMLError as exc:
+        raise SweepError(f"{path}: YAML error: {exc}") from None
+    allowed = {"config", "cycle", "vary", "method", "samples", "seed"}
+    if not isinstance(data, dict) or "vary" not in data:
+        raise SweepError(f"{path}: a sweep file is a mapping with config, cycle and vary")
+    unknown = sorted(set(data) - allowed)
+    if unknown:
+        close = difflib.get_close_matches(unknown[0], sorted(allowed), n=1)
+        raise SweepError(f"{path}: {unknown[0]}: unknown key" + (f"; did you mean '{close[0]}'?" if close else ""))
+    for key in ("config", "cycle"):
+        if not isinstance(data.get(key), str):
+            raise SweepError(f"{path}: {key}: required (a path or a bundled name)")
+    if not isinstance(data["vary"], dict) or not data["vary"]:
+        raise SweepError(f"{path}: vary: expected a mapping of field paths to start:stop:count or a list")
+    config = Path(data["config"])
+    if not config.is_absolute() and (path.parent / config).exists():
+        data["config"] = str(path.parent / config)
+    data["vary"] = [f"{k}={','.join(str(x) for x in v) if isinstance(v, list) else v}" for k, v in data["vary"].items()]
+    return data
+
+
+def make_plan(
+    config_label: str, config_path: Path, cycle_name: str, vary_texts: list[str], methods, samples, seed
+) -> SweepPlan:
+    spec = load_spec(config_path)
+    cycle = resolve_cycle(cycle_name)
+    if not vary_texts:
+        raise SweepError("give at least one --vary PATH=SPEC")
+    varies = [parse_vary(text, spec) for text in vary_texts]
+    paths = [v.path for v in varies]
+    if len(set(paths)) != len(paths):
+        raise SweepError(f"--vary {sorted(p for p in paths if paths.count(p) > 1)[0]}: given twice")
+    if samples is not None and samples < 1:
+        raise SweepError(f"--samples {samples}: expected a whole number >= 1")
+    return SweepPlan(config_label, spec, cycle, tuple(methods), varies, samples, seed)
+
+
+def run_sweep(
+    plan: SweepPlan, staging: Path, keep_traces: bool, progress: Callable[[int], None] = lambda done: None
+) -> dict:
+    """Simulate every valid variant in chunks; write sweep.csv, sweep.md, sweep.json (and traces)."""
+    table = variant_table(plan.varies, plan.samples, plan.seed)
+    count = len(next(iter(table.values())))
+    valid, problems = validate_variants(plan.spec, table)
+    base = spec_columns([plan.spec])
+    good = np.flatnonzero(valid)
+    results: dict[str, dict[str, np.ndarray]] = {}
+    if keep_traces:
+        (staging / "traces").mkdir()
+    for method in plan.methods:
+        chunk = CHUNK_VEHICLES[method]
+        parts: list[dict[str, np.ndarray]] = []
+        for first in range(0, len(good), chunk):
+            index = good[first : first + chunk]
+            columns = {k: np.repeat(v, len(index)) for k, v in base.items()}
+            columns.update({p: table[p][index] for p in table})
+            steps = np.unique(columns["simulation.time_step_s"])
+            summary: dict[str, np.ndarray] = {}
+            for dt in steps:  # one loop per time step (a swept step runs as separate loops)
+                mine = columns["simulation.time_step_s"] == dt
+                sub = {k: v[mine] for k, v in columns.items()}
+                result = simulate(
+                    method, params_from_columns(sub), cycle_grid(method, plan.cycle, float(dt)), keep_traces
+                )
+                for key, values in result.summary.items():
+                    summary.setdefault(key, np.full(len(index), np.nan))[mine] = values
+                if keep_traces:
+                    for j, variant in enumerate(index[mine]):
+                        (staging / "traces" / f"{method}-{variant}.csv").write_text(trace_csv(result.trace_of(j)))
+            parts.append(summary)
+            progress(1)
+        metrics = parts[0].keys() if parts else []
+        results[method] = {
+            key: _scatter(count, good, np.concatenate([p[key] for p in parts]) if parts else np.array([]))
+            for key in metrics
+        }
+    files = {
+        "sweep.csv": _sweep_csv(plan, table, valid, problems, results),
+        "sweep.md": _sweep_markdown(plan, table, valid, problems, results),
+        "sweep.json": json.dumps(_sweep_meta(plan, count, valid), indent=2) + "\n",
+    }
+    return {"files": files, "count": count, "valid": int(valid.sum()), "problems": problems}
+
+
+def chunk_count(plan: SweepPlan) -> int:
+    """How many engine calls a sweep makes (for the progress bar)."""
+    count = len(next(iter(variant_table(plan.varies, plan.samples, plan.seed).values())))
+    return sum(-(-count // CHUNK_VEHICLES[m]) for m in plan.methods)
+
+
+def _scatter(count: int, index: np.ndarray, values: np.ndarray) -> np.ndarray:
+    out = np.full(count, np.nan)
+    out[index] = values
+    return out
+
+
+def _sweep_meta(plan: SweepPlan, count: int, valid: np.ndarray) -> dict:
+    return {
+        "schema": SWEEP_SCHEMA,
+        "evsim_version": __version__,
+        "config": plan.config_label,
+        "config_sha256": plan.spec.content_hash(),
+        "cycle": plan.cycle.name,
+        "cycle_sha256": plan.cycle.content_hash(),
+        "methods": list(plan.methods),
+        "vary": {v.path: [float(x) for x in v.values] for v in plan.varies},
+        "samples": plan.samples,
+        "seed": plan.seed if plan.samples is not None else None,
+        "variants": count,
+        "valid": int(valid.sum()),
+    }
+
+
+def _sweep_csv(plan, table, valid, problems, results) -> str:
+    """One row per variant: index, validity, varied values, every metric (blank where undefined)."""
+    metric_names = [(m, k) for m, r in results.items() for k in r]
+    header = ["variant", "valid", *table, *(f"{m}.{k}" for m, k in metric_names), "problem"]
+    numbers = np.column_stack(
+        [np.arange(len(valid)), valid.astype(int), *table.values(), *(results[m][k] for m, k in metric_names)]
+    )
+    body = io.StringIO()
+    np.savetxt(body, numbers, fmt=["%d", "%d", *["%.15g"] * (numbers.shape[1] - 2)], delimiter=",")
+    reasons = dict(problems)
+    out = io.StringIO()
+    writer = csv.writer(out, lineterminator="\n")
+    writer.writerow(header)
+    for i, line in enumerate(body.getvalue().splitlines()):
+        cells = ["" if cell == "nan" else cell for cell in line.split(",")]
+        writer.writerow([*cells, reasons.get(i, "")])
+    return out.getvalue()
+
+
+def _sensitivity(x: np.ndarray, y: np.ndarray) -> tuple[float, float]:
+    """(slope dy/dx of a least-squares line, elasticity at the means: slope * mean x / mean y)."""
+    ok = np.isfinite(x) & np.isfinite(y)
+    x, y = x[ok], y[ok]
+    if len(x) < 2 or np.ptp(x) == 0:
+        return float("nan"), float("nan")
+    slope = float(np.polyfit(x, y, 1)[0])
+    if abs(slope * np.ptp(x)) <= 1e-12 * abs(float(y.mean())):  # no effect: what is left is rounding
+        slope = 0.0
+    return slope, slope * float(x.mean()) / float(y.mean()) if y.mean() else float("nan")
+
+
+def _fmt(value: float, digits: int = 4) -> str:
+    return "n/a" if not np.isfinite(value) else f"{value:.{digits}g}"
+
+
+def _sweep_markdown(plan, table, valid, problems, results) -> str:
+    count = len(valid)
+    lines = [
+        f"# evsim sweep: {plan.spec.name} on {plan.cycle.name}",
+        "",
+        f"evsim {__version__}; config `{plan.config_label}`; {count} variants "
+        + ("(Cartesian product)" if plan.samples is None else f"(Latin hypercube, seed {plan.seed})")
+        + f", {int(valid.sum())} valid; methods: {', '.join(plan.methods)}.",
+        "",
+        "Varied: " + "; ".join(f"`{v.path}` in [{v.low:g}, {v.high:g}]" for v in plan.varies),
+        "",
+    ]
+    for method, r in results.items():
+        rows = []
+        for key in KEY_METRICS:
+            values = r[key][valid]
+            values = values[np.isfinite(values)]
+            if values.size:
+                rows.append([key, _fmt(values.min()), _fmt(np.median(values)), _fmt(values.max()), _fmt(values.std())])
+        lines += [
+            f"## {method}: spread over the valid variants",
+            "",
+            tabulate(rows, headers=["metric", "min", "median", "max", "std"], tablefmt="github", disable_numparse=True),
+            "",
+        ]
+        consumption = r["consumption_kwh_per_100km"]
+        order = [i for i in np.argsort(consumption) if valid[i] and np.isfinite(consumption[i])]
+        if order:
+            picks = [("best", order[0]), ("worst", order[-1])]
+            rows = [
+                [label, i, *(f"{table[p][i]:g}" for p in table), _fmt(consumption[i]), _fmt(r["range_km"][i])]
+                for label, i in picks
+            ]
+            lines += [
+                f"### {method}: best and worst consumption",
+                "",
+                tabulate(
+                    rows,
+                    headers=["", "variant", *table, "kWh/100 km", "range km"],
+                    tablefmt="github",
+                    disable_numparse=True,
+                ),
+                "",
+            ]
+        rows = []
+        for path in table:
+            s_c, e_c = _sensitivity(table[path][valid], consumption[valid])
+            s_r, e_r = _sensitivity(table[path][valid], r["range_km"][valid])
+            rows.append([path, _fmt(s_c), _fmt(e_c, 3), _fmt(s_r), _fmt(e_r, 3)])
+        lines += [
+            f"### {method}: sensitivity (least-squares slope; elasticity = % change per % change)",
+            "",
+            tabulate(
+                rows,
+                headers=["parameter", "d consumption / d x", "elasticity", "d range / d x", "elasticity"],
+                tablefmt="github",
+                disable_numparse=True,
+            ),
+            "",
+        ]
+    if problems:
+        lines += ["## Invalid variants (not simulated)", ""]
+        for index, reason in problems[:50]:
+            values = ", ".join(f"{p}={table[p][index]:g}" for p in table)
+            lines.append(f"- variant {index} ({values}): {reason}")
+        if len(problems) > 50:
+            lines.append(f"- ... and {len(problems) - 50} more (all in sweep.csv)")
+        lines.append("")
+    return "\n".join(lines)
+
+
+def trace_size_estimate_mb(plan: SweepPlan, valid_count: int) -> float:
+    """Rough size of --traces output  [MB]: rows x 33 columns x ~11 bytes per value."""
+    rows = 0
+    for method in plan.methods:
+        rows += cycle_grid(method, plan.cycle, plan.spec.simulation.time_step_s).steps + 1
+    return rows * 33 * 11 * valid_count / 1e6
+
+
+def plan_from_file(path: Path, resolve_config, methods_default) -> SweepPlan:
+    data = load_sweep_file(path)
+    method = data.get("method", methods_default)
+    methods = ("backward", "forward") if method == "both" else (method,)
+    if any(m not in ("backward", "forward") for m in methods):
+        raise SweepError(f"{path}: method: expected forward, backward or both (got {method!r})")
+    samples = data.get("samples")
+    seed = data.get("seed", 0)
+    if samples is not None and not isinstance(samples, int):
+        raise ConfigError(f"{path}: samples: expected a whole number (got {samples!r})")
+    config_path = resolve_config(data["config"])
+    return make_plan(data["config"], config_path, data["cycle"], data["vary"], methods, samples, seed)

@@ -1,0 +1,151 @@
+"""evsim sweep: variants equal their own runs; bad input; invalid variants; sampling; sweep files."""
+
+from __future__ import annotations
+
+import csv
+import json
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from evcli.cli import app
+from tests.conftest import FOCUS_YAML
+
+runner = CliRunner()
+
+
+def invoke(*args):
+    return runner.invoke(app, [str(a) for a in args])
+
+
+def _rows(path):
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def test_sweep_variants_equal_their_own_runs(tmp_path):
+    out = tmp_path / "sweep"
+    result = invoke(
+        "sweep",
+        FOCUS_YAML,
+        "--cycle",
+        "ece15",
+        "--vary",
+        "body.mass_kg=1500:1900:3",
+        "--vary",
+        "road_load.drag_coefficient=0.24,0.30",
+        "--out",
+        out,
+        "--quiet",
+    )
+    assert result.exit_code == 0, result.output
+    rows = _rows(out / "sweep.csv")
+    assert len(rows) == 6 and all(r["valid"] == "1" for r in rows)
+    text = FOCUS_YAML.read_text()
+    for row in (rows[0], rows[5]):  # the first and the last variant
+        mass, drag = float(row["body.mass_kg"]), float(row["road_load.drag_coefficient"])
+        config = tmp_path / f"v{row['variant']}.yaml"
+        config.write_text(
+            text.replace("mass_kg: 1700 ", f"mass_kg: {mass!r} ").replace(
+                "drag_coefficient: 0.26 ", f"drag_coefficient: {drag!r} "
+            )
+        )
+        run_out = tmp_path / f"run{row['variant']}"
+        assert invoke("run", config, "--cycle", "ece15", "--out", run_out, "--quiet").exit_code == 0
+        single = json.loads((run_out / "summary.json").read_text())["methods"]
+        for method, metrics in single.items():
+            for key, value in metrics.items():
+                cell = row[f"{method}.{key}"]
+                if value is None:
+                    assert cell == ""
+                else:
+                    assert float(cell) == pytest.approx(value, rel=1e-9, abs=1e-12), (method, key)
+    md = (out / "sweep.md").read_text()
+    assert "sensitivity" in md and "best and worst" in md
+
+
+def test_invalid_variants_are_listed_and_the_rest_run(tmp_path):
+    out = tmp_path / "sweep"
+    # an SOC floor of 85 % lies above the Focus's initial 80.7 %: those variants are invalid
+    result = invoke(
+        "sweep",
+        FOCUS_YAML,
+        "--cycle",
+        "ece15",
+        "--method",
+        "backward",
+        "--vary",
+        "battery.soc_min_pct=10,20,85",
+        "--vary",
+        "body.mass_kg=1600,1800",
+        "--out",
+        out,
+    )
+    assert result.exit_code == 0, result.output
+    assert "variant 4 is invalid" in result.stderr and "initial_soc_pct" in result.stderr
+    rows = _rows(out / "sweep.csv")
+    invalid = [r for r in rows if r["valid"] == "0"]
+    assert [int(r["variant"]) for r in invalid] == [4, 5]  # the product runs the last --vary fastest
+    assert all(r["backward.net_battery_energy_kwh"] == "" and r["problem"] for r in invalid)
+    assert all(float(r["backward.net_battery_energy_kwh"]) > 0 for r in rows if r["valid"] == "1")
+    assert "Invalid variants" in (out / "sweep.md").read_text()
+
+
+def test_latin_hypercube_samples_one_per_stratum_and_repeat_with_the_seed(tmp_path):
+    args = [
+        "sweep",
+        FOCUS_YAML,
+        "--cycle",
+        "ece15",
+        "--method",
+        "backward",
+        "--samples",
+        "20",
+        "--seed",
+        "3",
+        "--vary",
+        "body.mass_kg=1400:2000:2",
+        "--vary",
+        "road_load.drag_coefficient=0.2:0.3:2",
+        "--quiet",
+    ]
+    assert invoke(*args, "--out", tmp_path / "a").exit_code == 0
+    assert invoke(*args, "--out", tmp_path / "b").exit_code == 0
+    a, b = _rows(tmp_path / "a" / "sweep.csv"), _rows(tmp_path / "b" / "sweep.csv")
+    assert a == b and len(a) == 20
+    mass = np.array([float(r["body.mass_kg"]) for r in a])
+    strata = np.floor((mass - 1400) / 600 * 20).astype(int)
+    assert sorted(strata) == list(range(20))  # exactly one sample in each twentieth of the range
+
+
+def test_a_sweep_file_runs_like_the_options(tmp_path):
+    sweep_file = tmp_path / "mass.yaml"
+    sweep_file.write_text(
+        f"config: {FOCUS_YAML}\ncycle: ece15\nmethod: backward\nvary:\n  body.mass_kg: [1500, 1900]\n"
+    )
+    assert invoke("sweep", sweep_file, "--out", tmp_path / "f", "--quiet").exit_code == 0
+    cli = ["sweep", FOCUS_YAML, "--cycle", "ece15", "--method", "backward", "--vary", "body.mass_kg=1500,1900"]
+    assert invoke(*cli, "--out", tmp_path / "o", "--quiet").exit_code == 0
+    assert (tmp_path / "f" / "sweep.csv").read_text() == (tmp_path / "o" / "sweep.csv").read_text()
+
+
+@pytest.mark.parametrize(
+    ("vary", "expected"),
+    [
+        ("body.mas_kg=1:2:3", ["unknown field 'body.mas_kg'", "did you mean 'body.mass_kg'"]),
+        ("name=1,2", ["name is not a numeric field"]),
+        ("driver.feedforward=0,1", ["driver.feedforward is not a numeric field"]),
+        ("body.mass_kg=1500:1900:0", ["has no points"]),
+        ("body.mass_kg=1500,heavy", ["'heavy' is not a number"]),
+        ("body.mass_kg=1500,-5", ["body.mass_kg: must be > 0", "-5"]),
+        ("body.mass_kg", ["expected PATH=start:stop:count"]),
+    ],
+)
+def test_bad_vary_is_one_line_exit_2(tmp_path, vary, expected):
+    out = tmp_path / "o"
+    result = invoke("sweep", FOCUS_YAML, "--cycle", "ece15", "--vary", vary, "--out", out)
+    assert result.exit_code == 2
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and all(fragment in lines[0] for fragment in expected), lines
+    assert not out.exists()
