@@ -40,13 +40,20 @@ def grid_for(count: int) -> list[str]:
     return [f"body.mass_kg=1400:2000:{count}"]
 
 
+PEAK_PROBE = (
+    "import resource, sys\n"
+    "from evcli.cli import app\n"
+    "code = 0\n"
+    "try:\n    app(sys.argv[1:])\nexcept SystemExit as exit:\n    code = exit.code\n"
+    "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, file=sys.stderr)\n"
+    "sys.exit(code)\n"
+)
+
+
 def sweep_process(method: str, count: int, tmp: str) -> tuple[float, float]:
-    """(wall time [s], peak RSS [MiB]) of one `evsim sweep` process."""
+    """(wall time [s], peak resident memory [MiB]) of one `evsim sweep` process."""
     varies = [x for v in grid_for(count) for x in ("--vary", v)]
-    command = [
-        sys.executable,
-        "-m",
-        "evcli.cli",
+    args = [
         "sweep",
         str(REPO / "configs" / "focus.yaml"),
         "--cycle",
@@ -58,12 +65,10 @@ def sweep_process(method: str, count: int, tmp: str) -> tuple[float, float]:
         f"{tmp}/{method}",
         "--quiet",
     ]
-    before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
     start = time.perf_counter()
-    subprocess.run(command, check=True)
+    done = subprocess.run([sys.executable, "-c", PEAK_PROBE, *args], check=True, capture_output=True, text=True)
     wall = time.perf_counter() - start
-    peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
-    return wall, max(peak, before) / 1024
+    return wall, int(done.stderr.strip().splitlines()[-1]) / 1024
 
 
 def single_path_s(method: str, runs: int) -> float:
