@@ -67,20 +67,24 @@ def main() -> None:
     )
 
     with tempfile.TemporaryDirectory() as tmp:
+        config = str(REPO / "configs" / "focus.yaml")
         command = [
             sys.executable,
             "-m",
             "evcli.cli",
             "run",
-            str(REPO / "configs" / "focus.yaml"),
+            config,
             "--cycle",
             "udds",
             "--out",
-            str(Path(tmp) / "run"),
+            f"{tmp}/run",
             "--quiet",
         ]
         process_s = best_of(3, lambda: subprocess.run(command, check=True))
-    print(f"whole process: evsim run configs/focus.yaml --cycle udds: {process_s:6.2f} s")
+        bare_s = best_of(3, lambda: subprocess.run([*command, "--no-plots"], check=True))
+    print(f"whole process: evsim run configs/focus.yaml --cycle udds:            {process_s:6.2f} s")
+    print(f"whole process: evsim run configs/focus.yaml --cycle udds --no-plots: {bare_s:6.2f} s")
+    print(f"the 8 figures add {process_s - bare_s:.2f} s = {(process_s - bare_s) / process_s * 100:.0f} % of the run")
 
 
 if __name__ == "__main__":

@@ -21,7 +21,7 @@ from tabulate import tabulate
 from evcli import __version__
 from evcli.cycles import DriveCycle, resolve_cycle
 from evcli.errors import ConfigError, EvsimError
-from evcli.output import BATCH_SCHEMA, write_text_files
+from evcli.output import BATCH_SCHEMA, write_files
 from evcli.report import run_folder_files, summary_document
 from evcli.runner import run_vehicles
 from evcli.spec import VehicleSpec, load_spec
@@ -103,14 +103,14 @@ def _groups(plans: Sequence[PlannedRun]) -> list[list[PlannedRun]]:
     return list(groups.values())
 
 
-def _run_group(group: list[PlannedRun], methods: tuple[str, ...], staging: Path) -> list[dict]:
+def _run_group(group: list[PlannedRun], methods: tuple[str, ...], staging: Path, plots: bool) -> list[dict]:
     """Simulate a group together and write its run folders; returns their summary documents."""
     outcomes = run_vehicles([p.spec for p in group], [p.config_label for p in group], group[0].cycle, methods)
     documents = []
     for plan, outcome in zip(group, outcomes, strict=True):
         folder = staging / plan.folder
         folder.mkdir()
-        write_text_files(folder, run_folder_files(outcome))
+        write_files(folder, run_folder_files(outcome, plots))
         documents.append({"folder": plan.folder, **summary_document(outcome)})
     return documents
 
@@ -121,17 +121,18 @@ def run_batch(
     staging: Path,
     jobs: int,
     progress: Callable[[int], None] = lambda done: None,
+    plots: bool = True,
 ) -> list[dict]:
     """Run every planned run into ``staging``; returns the summary documents in plan order."""
     groups = _groups(plans)
     documents: list[dict] = []
     if jobs <= 1 or len(groups) == 1:
         for group in groups:
-            documents += _run_group(group, methods, staging)
+            documents += _run_group(group, methods, staging, plots)
             progress(len(group))
     else:
         with ProcessPoolExecutor(max_workers=min(jobs, len(groups))) as pool:
-            futures = [pool.submit(_run_group, group, methods, staging) for group in groups]
+            futures = [pool.submit(_run_group, group, methods, staging, plots) for group in groups]
             for group, future in zip(groups, futures, strict=True):
                 documents += future.result()
                 progress(len(group))
@@ -139,10 +140,16 @@ def run_batch(
     return sorted(documents, key=lambda d: order[d["folder"]])
 
 
-def batch_files(documents: list[dict]) -> dict[str, str]:
-    """summary.md, summary.csv and batch.json of a batch."""
+def batch_files(documents: list[dict], plots: bool = True) -> dict[str, str | bytes]:
+    """summary.md, summary.csv, batch.json and (``plots``) consumption.png of a batch."""
+    figures = {}
+    if plots:
+        from evcli.plots import batch_figure
+
+        figures["consumption.png"] = batch_figure(documents)
     return {
-        "summary.md": _summary_markdown(documents),
+        **figures,
+        "summary.md": _summary_markdown(documents, list(figures)),
         "summary.csv": _summary_csv(documents),
         "batch.json": json.dumps({"schema": BATCH_SCHEMA, "evsim_version": __version__, "runs": documents}, indent=2)
         + "\n",
@@ -157,7 +164,7 @@ def _fwd_bwd_pct(document: dict) -> float | None:
     return (fwd / back - 1.0) * 100.0 if back else None
 
 
-def _summary_markdown(documents: list[dict]) -> str:
+def _summary_markdown(documents: list[dict], figures: list[str] = ()) -> str:
     headers = ["vehicle", "cycle", "method", *(title for _, title, _ in TABLE_COLUMNS), "fwd-bwd net %", "valid"]
     rows = []
     for d in documents:
@@ -186,6 +193,8 @@ def _summary_markdown(documents: list[dict]) -> str:
     ]
     if invalid:
         lines += ["## Not valid cycle results", "", *invalid, ""]
+    for name in figures:
+        lines += [f"![Consumption by vehicle and cycle]({name})", ""]
     return "\n".join(lines)
 
 

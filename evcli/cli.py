@@ -23,7 +23,8 @@ from evcli.batch import DEFAULT_CYCLES, batch_files, plan_batch, run_batch
 from evcli.cycles import ALIASES, bundled_cycle_names, resolve_cycle
 from evcli.diff import diff_json, diff_markdown, diff_results, load_results
 from evcli.errors import ConfigError, EvsimError
-from evcli.output import staged_folder, write_folder, write_text_files
+from evcli.output import staged_folder, write_files, write_folder
+from evcli.plots import drawing_pool
 from evcli.report import run_folder_files
 from evcli.resources import bundled_dir
 from evcli.runner import run_vehicle
@@ -100,8 +101,10 @@ def run(
         ),
     ] = False,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="Print nothing but errors.")] = False,
+    no_plots: Annotated[bool, typer.Option("--no-plots", help="Write no figures (PNG) and embed none.")] = False,
 ) -> None:
-    """Simulate one vehicle over one cycle; write forward.csv, backward.csv, report.md and summary.json.
+    """Simulate one vehicle over one cycle; write forward.csv, backward.csv, report.md, summary.json
+    and the figures (PNG, embedded in report.md).
 
     Exit code 0 on a valid result, 1 when the vehicle could not follow the cycle (unless
     --allow-invalid), 2 on bad input.
@@ -112,8 +115,13 @@ def run(
         drive_cycle = resolve_cycle(cycle)
         methods = ("backward", "forward") if method is Method.both else (method.value,)
         target = out if out is not None else Path("outputs") / f"{config_path.stem}-{drive_cycle.name}"
-        outcome = run_vehicle(spec, config, drive_cycle, methods)
-        files = run_folder_files(outcome)
+        pool = None if no_plots else drawing_pool()  # its processes import matplotlib meanwhile
+        try:
+            outcome = run_vehicle(spec, config, drive_cycle, methods)
+            files = run_folder_files(outcome, plots=not no_plots, pool=pool)
+        finally:
+            if pool is not None:
+                pool.shutdown(cancel_futures=True)
         replaced = write_folder(target, files, force=force)
     except EvsimError as exc:
         _fail(str(exc), exc.exit_code)
@@ -136,7 +144,9 @@ def run(
         typer.echo(f"{spec.name} on {drive_cycle.name}")
         headers = ["method", "km", "final SOC %", "net kWh", "kWh/100 km", "regen eff %"]
         typer.echo(tabulate(rows, headers=headers, disable_numparse=True))
-        typer.echo(f"wrote {target}/ ({', '.join(files)})")
+        names = [n for n in files if not n.endswith(".png")]
+        pngs = len(files) - len(names)
+        typer.echo(f"wrote {target}/ ({', '.join(names)}" + (f", {pngs} figures" if pngs else "") + ")")
     if not outcome.valid:
         for problem in outcome.problems:
             typer.echo(f"evsim: not a valid cycle result: {problem}", err=True)
@@ -162,6 +172,7 @@ def batch(
         bool, typer.Option("--allow-invalid", help="Exit 0 even when some vehicle cannot follow some cycle.")
     ] = False,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar, no table; errors only.")] = False,
+    no_plots: Annotated[bool, typer.Option("--no-plots", help="Write no figures (PNG).")] = False,
 ) -> None:
     """Run every config over every cycle into OUT/<config>-<cycle>/ (as 'evsim run' writes them),
     plus OUT/summary.md, OUT/summary.csv and OUT/batch.json (what 'evsim diff' reads).
@@ -175,8 +186,8 @@ def batch(
     try:
         plans = plan_batch(configs, names, resolve_config_path)
         with staged_folder(out, force) as (staging, replaced), _progress_bar(len(plans), quiet) as advance:
-            documents = run_batch(plans, methods, staging, jobs, advance)
-            write_text_files(staging, batch_files(documents))
+            documents = run_batch(plans, methods, staging, jobs, advance, plots=not no_plots)
+            write_files(staging, batch_files(documents, plots=not no_plots))
     except EvsimError as exc:
         _fail(str(exc), exc.exit_code)
     if replaced[0] and not quiet:
@@ -231,6 +242,7 @@ def sweep(
         bool, typer.Option("--force", help="Replace an --out folder that does not hold evsim results.")
     ] = False,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar, no summary; errors only.")] = False,
+    no_plots: Annotated[bool, typer.Option("--no-plots", help="Write no figures (PNG).")] = False,
 ) -> None:
     """Run many variants of one vehicle through the vectorised engines; write sweep.csv (one row per
     variant: its values and every summary metric), sweep.md (spread, best and worst, sensitivity)
@@ -256,8 +268,8 @@ def sweep(
             staged_folder(target_out, force) as (staging, replaced),
             _progress_bar(chunk_count(plan), quiet) as advance,
         ):
-            done = run_sweep(plan, staging, traces, advance)
-            write_text_files(staging, done["files"])
+            done = run_sweep(plan, staging, traces, advance, plots=not no_plots)
+            write_files(staging, done["files"])
     except EvsimError as exc:
         _fail(str(exc), exc.exit_code)
     if replaced[0] and not quiet:

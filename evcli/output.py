@@ -41,9 +41,15 @@ def _umask() -> int:
     return mask
 
 
-def write_text_files(folder: Path, files: dict[str, str]) -> None:
-    """Write ``files`` (name -> text) into an existing folder, each flushed to disk."""
+def write_files(folder: Path, files: dict[str, str | bytes]) -> None:
+    """Write ``files`` (name -> text or bytes) into an existing folder, each flushed to disk."""
     for name, content in files.items():
+        if isinstance(content, bytes):
+            with open(folder / name, "wb") as f:
+                f.write(content)
+                f.flush()
+                os.fsync(f.fileno())
+            continue
         with open(folder / name, "w", encoding="utf-8", newline="\n") as f:
             f.write(content)
             f.flush()
@@ -89,9 +95,9 @@ def staged_folder(target: Path, force: bool = False) -> Iterator[tuple[Path, lis
         raise
 
 
-def write_folder(target: Path, files: dict[str, str], force: bool = False) -> bool:
-    """Write ``files`` (name -> text) as the folder ``target``, atomically; True if an earlier
-    evsim result there was replaced."""
+def write_folder(target: Path, files: dict[str, str | bytes], force: bool = False) -> bool:
+    """Write ``files`` (name -> text or bytes) as the folder ``target``, atomically; True if an
+    earlier evsim result there was replaced."""
     with staged_folder(target, force) as (staging, replaced):
-        write_text_files(staging, files)
+        write_files(staging, files)
     return replaced[0]

@@ -105,20 +105,26 @@ def summary_document(outcome: RunOutcome) -> dict:
     }
 
 
-def run_folder_files(outcome: RunOutcome) -> dict[str, str]:
-    """Every file of a run folder: <method>.csv, report.md, summary.json."""
-    files = {f"{m}.csv": trace_csv(outcome.trace(m)) for m in outcome.results}
-    files["report.md"] = report_markdown(outcome)
+def run_folder_files(outcome: RunOutcome, plots: bool = True, pool=None) -> dict[str, str | bytes]:
+    """Every file of a run folder: <method>.csv, report.md, summary.json and (``plots``) the
+    figures, which report.md embeds (drawn in ``pool`` if given)."""
+    files: dict[str, str | bytes] = {f"{m}.csv": trace_csv(outcome.trace(m)) for m in outcome.results}
+    figures = {}
+    if plots:
+        from evcli.plots import run_figures
+
+        figures = run_figures(outcome, pool)
+    files["report.md"] = report_markdown(outcome, list(figures))
     files["summary.json"] = summary_json(outcome)
-    return files
+    return {**files, **figures}
 
 
 def summary_json(outcome: RunOutcome) -> str:
     return json.dumps(summary_document(outcome), indent=2, sort_keys=False) + "\n"
 
 
-def report_markdown(outcome: RunOutcome) -> str:
-    """The energy report (report.md)."""
+def report_markdown(outcome: RunOutcome, figures: list[str] = ()) -> str:
+    """The energy report (report.md); ``figures`` are PNG names beside it, embedded in order."""
     spec, cycle = outcome.spec, outcome.cycle
     methods = list(outcome.results)
     lines = [
@@ -138,6 +144,12 @@ def report_markdown(outcome: RunOutcome) -> str:
     lines += _limits_section(outcome, methods) + _ledger_section(outcome, methods)
     if cycle.name == "udds" and spec.name.startswith("Ford Focus Electric"):
         lines += _paper_section(outcome, methods)
+    if figures:
+        from evcli.plots import RUN_FIGURES
+
+        lines += ["## Figures", ""]
+        for name in figures:
+            lines += [f"![{RUN_FIGURES.get(name, name)}]({name})", ""]
     return "\n".join(lines).rstrip() + "\n"
 
 

@@ -239,7 +239,11 @@ def make_plan(
 
 
 def run_sweep(
-    plan: SweepPlan, staging: Path, keep_traces: bool, progress: Callable[[int], None] = lambda done: None
+    plan: SweepPlan,
+    staging: Path,
+    keep_traces: bool,
+    progress: Callable[[int], None] = lambda done: None,
+    plots: bool = True,
 ) -> dict:
     """Simulate every valid variant in chunks; write sweep.csv, sweep.md, sweep.json (and traces)."""
     table = variant_table(plan.varies, plan.samples, plan.seed)
@@ -277,9 +281,15 @@ def run_sweep(
             key: _scatter(count, good, np.concatenate([p[key] for p in parts]) if parts else np.array([]))
             for key in metrics
         }
+    figures = {}
+    if plots and valid.any():
+        from evcli.plots import sweep_figures
+
+        figures = sweep_figures(table, valid, results)
     files = {
+        **figures,
         "sweep.csv": _sweep_csv(plan, table, valid, problems, results),
-        "sweep.md": _sweep_markdown(plan, table, valid, problems, results),
+        "sweep.md": _sweep_markdown(plan, table, valid, problems, results, list(figures)),
         "sweep.json": json.dumps(_sweep_meta(plan, count, valid), indent=2) + "\n",
     }
     return {"files": files, "count": count, "valid": int(valid.sum()), "problems": problems}
@@ -349,7 +359,7 @@ def _fmt(value: float, digits: int = 4) -> str:
     return "n/a" if not np.isfinite(value) else f"{value:.{digits}g}"
 
 
-def _sweep_markdown(plan, table, valid, problems, results) -> str:
+def _sweep_markdown(plan, table, valid, problems, results, figures=()) -> str:
     count = len(valid)
     lines = [
         f"# evsim sweep: {plan.spec.name} on {plan.cycle.name}",
@@ -417,6 +427,8 @@ def _sweep_markdown(plan, table, valid, problems, results) -> str:
         if len(problems) > 50:
             lines.append(f"- ... and {len(problems) - 50} more (all in sweep.csv)")
         lines.append("")
+    for name in figures:
+        lines += [f"![Consumption and range]({name})", ""]
     return "\n".join(lines)
 
 

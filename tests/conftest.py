@@ -6,7 +6,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from typer.testing import CliRunner
 
+from evcli.cli import app
 from evcli.cycles import DriveCycle
 from evcli.engine.params import vehicle_params
 from evcli.engine.run import cycle_grid, simulate
@@ -14,6 +16,15 @@ from evcli.spec import VehicleSpec, load_spec
 
 REPO = Path(__file__).resolve().parents[1]
 FOCUS_YAML = REPO / "configs" / "focus.yaml"
+runner = CliRunner()
+
+
+def invoke(*args):
+    """The CLI in-process; figures off unless a test asks for them (they cost ~1 s a run)."""
+    argv = [str(a) for a in args]
+    if argv[0] in ("run", "batch", "sweep") and "--plots" not in argv:
+        argv.append("--no-plots")
+    return runner.invoke(app, [a for a in argv if a != "--plots"])
 
 
 @pytest.fixture(scope="session")

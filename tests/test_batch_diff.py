@@ -6,17 +6,10 @@ import json
 from pathlib import Path
 
 import pytest
-from typer.testing import CliRunner
 
-from evcli.cli import app
-from tests.conftest import REPO
+from tests.conftest import REPO, invoke
 
-runner = CliRunner()
 CONFIGS = sorted(str(p) for p in (REPO / "configs").glob("*.yaml"))
-
-
-def invoke(*args):
-    return runner.invoke(app, [str(a) for a in args])
 
 
 def _heavier(tmp_path: Path, factor: float) -> Path:

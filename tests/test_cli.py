@@ -9,17 +9,9 @@ import sys
 from pathlib import Path
 
 import pytest
-from typer.testing import CliRunner
 
-from evcli.cli import app
 from evcli.engine.trace import TRACE_COLUMNS
-from tests.conftest import FOCUS_YAML
-
-runner = CliRunner()
-
-
-def invoke(*args: str):
-    return runner.invoke(app, [str(a) for a in args])
+from tests.conftest import FOCUS_YAML, invoke
 
 
 def test_run_writes_traces_report_and_summary(tmp_path):

@@ -7,16 +7,8 @@ import json
 
 import numpy as np
 import pytest
-from typer.testing import CliRunner
 
-from evcli.cli import app
-from tests.conftest import FOCUS_YAML
-
-runner = CliRunner()
-
-
-def invoke(*args):
-    return runner.invoke(app, [str(a) for a in args])
+from tests.conftest import FOCUS_YAML, invoke
 
 
 def _rows(path):

@@ -1,0 +1,74 @@
+"""Figures: every expected PNG is there and sensible, and drawing them changes no number."""
+
+from __future__ import annotations
+
+import struct
+
+from evcli.plots import RUN_FIGURES
+from tests.conftest import FOCUS_YAML, REPO, invoke
+
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+
+
+def png_size(data: bytes) -> tuple[int, int]:
+    """(width, height) from a PNG's IHDR chunk."""
+    assert data[:8] == PNG_MAGIC and data[12:16] == b"IHDR"
+    return struct.unpack(">II", data[16:24])
+
+
+def _check_png(path):
+    data = path.read_bytes()
+    width, height = png_size(data)
+    assert 800 <= width <= 2000 and 300 <= height <= 1200, (path.name, width, height)
+    assert 10_000 < len(data) < 1_000_000, (path.name, len(data))
+
+
+def test_run_writes_every_figure_and_embeds_it(tmp_path):
+    out = tmp_path / "run"
+    assert invoke("run", FOCUS_YAML, "--cycle", "udds", "--out", out, "--plots").exit_code == 0
+    report = (out / "report.md").read_text()
+    for name in RUN_FIGURES:
+        _check_png(out / name)
+        assert f"]({name})" in report
+
+
+def test_plotting_changes_no_number_and_is_repeatable(tmp_path):
+    plain, drawn, again = tmp_path / "plain", tmp_path / "drawn", tmp_path / "again"
+    assert invoke("run", FOCUS_YAML, "--cycle", "nedc", "--out", plain).exit_code == 0
+    assert invoke("run", FOCUS_YAML, "--cycle", "nedc", "--out", drawn, "--plots").exit_code == 0
+    assert invoke("run", FOCUS_YAML, "--cycle", "nedc", "--out", again, "--plots").exit_code == 0
+    for name in ("forward.csv", "backward.csv", "summary.json"):
+        assert (plain / name).read_bytes() == (drawn / name).read_bytes(), name
+    with_figures = (drawn / "report.md").read_text()
+    assert with_figures.split("## Figures")[0].rstrip() == (plain / "report.md").read_text().rstrip()
+    for name in RUN_FIGURES:
+        assert (drawn / name).read_bytes() == (again / name).read_bytes(), name
+
+
+def test_batch_and_sweep_figures(tmp_path):
+    configs = [REPO / "configs" / "focus.yaml", REPO / "configs" / "leaf2013.yaml"]
+    batch = tmp_path / "batch"
+    result = invoke("batch", *configs, "--cycles", "ece15,eudc", "--out", batch, "--method", "backward", "--plots")
+    assert result.exit_code == 0, result.output
+    _check_png(batch / "consumption.png")
+    assert "](consumption.png)" in (batch / "summary.md").read_text()
+    sweep = tmp_path / "sweep"
+    result = invoke(
+        "sweep",
+        FOCUS_YAML,
+        "--cycle",
+        "ece15",
+        "--method",
+        "backward",
+        "--vary",
+        "body.mass_kg=1400:2000:4",
+        "--vary",
+        "battery.capacity_kwh=18,23",
+        "--out",
+        sweep,
+        "--plots",
+    )
+    assert result.exit_code == 0, result.output
+    for name in ("sweep_body_mass_kg.png", "sweep_battery_capacity_kwh.png"):
+        _check_png(sweep / name)
+        assert f"]({name})" in (sweep / "sweep.md").read_text()
