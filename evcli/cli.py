@@ -7,6 +7,7 @@ bad options or an internal error. User errors are one line on stderr, never a tr
 from __future__ import annotations
 
 import os
+import signal
 import sys
 from contextlib import contextmanager
 from enum import StrEnum
@@ -127,6 +128,8 @@ def run(
         _fail(str(exc), exc.exit_code)
     if replaced and not quiet:
         typer.echo(f"evsim: replaced the earlier results in {target}", err=True)
+    for note in drive_cycle.notes:
+        typer.echo(f"evsim: note: {note}", err=True)
     if not quiet:
         rows = []
         for m in methods:
@@ -372,8 +375,13 @@ def cycles() -> None:
     typer.echo(tabulate(rows, headers=headers, disable_numparse=True))
 
 
+def _terminated(signum, frame) -> None:
+    raise KeyboardInterrupt  # unwinds like Ctrl-C: staging folders are removed on the way out
+
+
 def main() -> None:
     """Console-script entry point."""
+    signal.signal(signal.SIGTERM, _terminated)
     try:
         app()
     except KeyboardInterrupt:

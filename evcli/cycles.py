@@ -3,8 +3,9 @@ engines run on.
 
 A cycle CSV has a header row and one row per sample: ``time_s`` (strictly increasing, from any
 start), exactly one speed column of ``speed_kmh``, ``speed_mps`` or ``speed_mph`` (>= 0), and
-optionally ``grade_pct`` (rise over run in percent, positive uphill). Lines starting with ``#``
-are comments.
+optionally ``grade_pct`` (rise over run in percent, positive uphill). A header may also spell
+the unit out (``time (s)``, ``speed [km/h]``, ``Speed (mph)``, ``grade [%]``). Lines starting
+with ``#`` are comments; a byte-order mark and CRLF line ends are fine.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ import csv
 import difflib
 import hashlib
 import io
+import re
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -26,6 +28,13 @@ SPEED_COLUMNS = {"speed_kmh": units.kmh_to_mps, "speed_mps": lambda v: v, "speed
 KNOWN_COLUMNS = ["time_s", *SPEED_COLUMNS, "grade_pct"]
 ALIASES = {"wltp": "wltc_class3b", "wltc": "wltc_class3b"}
 MAX_ABS_GRADE_PCT = 100.0  # 45 degrees: anything steeper is not a road
+MAX_SPEED_KMH = 500.0  # no road vehicle is faster: a larger value is a unit mix-up or a logging fault
+MAX_SPEED = {
+    "speed_kmh": MAX_SPEED_KMH,
+    "speed_mps": MAX_SPEED_KMH / units.KMH_PER_MPS,
+    "speed_mph": units.kmh_to_mps(MAX_SPEED_KMH) * units.MPH_PER_MPS,
+}
+GAP_NOTE_S = 10.0  # a step longer than this is called a gap in the notes
 
 
 @dataclass(frozen=True)
@@ -36,6 +45,7 @@ class DriveCycle:
     time_s: np.ndarray
     speed_mps: np.ndarray
     grade_frac: np.ndarray
+    notes: tuple[str, ...] = ()  # what the loader repaired or resampled, to be shown to the user
 
     @property
     def duration_s(self) -> float:
@@ -120,28 +130,45 @@ def resolve_cycle(name_or_path: str) -> DriveCycle:
 
 
 def load_cycle_csv(path: Path | str, name: str | None = None) -> DriveCycle:
-    """Read and validate a cycle CSV (format in the module docstring); errors name file and row."""
+    """Read and validate a cycle CSV (format in the module docstring); errors name file and row.
+
+    What is repaired is said in the cycle's ``notes``: identical duplicate rows are dropped, uneven
+    steps and gaps are noted (the engines interpolate linearly onto their own grid).
+    """
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8-sig")
+        raw = path.read_bytes()
     except FileNotFoundError:
         raise CycleError(f"{path}: cycle file not found") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise CycleError(f"{path}: cannot read cycle ({exc})") from None
-    rows = [
-        (number, row)
-        for number, row in enumerate(csv.reader(io.StringIO(text)), start=1)
-        if row and not row[0].lstrip().startswith("#")
-    ]
+    except IsADirectoryError:
+        raise CycleError(f"{path}: is a folder, expected a cycle CSV file") from None
+    except OSError as exc:
+        raise CycleError(f"{path}: cannot read cycle ({exc.strerror or exc})") from None
+    try:
+        text = raw.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise CycleError(f"{path}: not UTF-8 text (byte {exc.start}); expected a CSV file") from None
+    if "\x00" in text:
+        raise CycleError(f"{path}: contains NUL bytes; expected a CSV text file")
+    try:
+        rows = [
+            (number, row)
+            for number, row in enumerate(csv.reader(io.StringIO(text)), start=1)
+            if row and any(cell.strip() for cell in row) and not row[0].lstrip().startswith("#")
+        ]
+    except csv.Error as exc:
+        raise CycleError(f"{path}: not a readable CSV ({exc})") from None
     if not rows:
         raise CycleError(f"{path}: empty file; expected a header with time_s and a speed column")
     header_line, header = rows[0]
-    columns = [cell.strip() for cell in header]
+    columns = [canonical_column(path, header_line, cell) for cell in header]
     _check_header(path, header_line, columns)
     speed_column = next(c for c in columns if c in SPEED_COLUMNS)
     body = rows[1:]
     if not body:
         raise CycleError(f"{path}: no data rows after the header")
+    if len(body) < 2:
+        raise CycleError(f"{path}: only one data row; a cycle needs at least two samples")
     data = {c: np.empty(len(body)) for c in ("time_s", speed_column, "grade_pct") if c in columns}
     index = {c: columns.index(c) for c in data}
     for i, (line, row) in enumerate(body):
@@ -149,26 +176,89 @@ def load_cycle_csv(path: Path | str, name: str | None = None) -> DriveCycle:
             raise CycleError(f"{path}: row {line}: expected {len(columns)} values, got {len(row)}")
         for column, j in index.items():
             data[column][i] = _parse_number(path, line, column, row[j])
+    lines = np.array([line for line, _ in body])
     time_s = data["time_s"]
     speed_raw = data[speed_column]
     grade_pct = data.get("grade_pct", np.zeros_like(time_s))
+    notes: list[str] = []
+    time_s, speed_raw, grade_pct, lines = _drop_duplicates(path, time_s, speed_raw, grade_pct, lines, notes)
     steps = np.diff(time_s)
     if np.any(steps <= 0):
         bad = int(np.argmax(steps <= 0)) + 1
         raise CycleError(
-            f"{path}: row {body[bad][0]}: time_s must increase (got {time_s[bad]:g} after {time_s[bad - 1]:g})"
+            f"{path}: row {lines[bad]}: time_s must increase (got {time_s[bad]:g} after {time_s[bad - 1]:g})"
         )
-    if np.any(speed_raw < 0):
-        bad = int(np.argmax(speed_raw < 0))
-        raise CycleError(f"{path}: row {body[bad][0]}: {speed_column} must be >= 0 (got {speed_raw[bad]:g})")
-    if np.any(np.abs(grade_pct) > MAX_ABS_GRADE_PCT):
-        bad = int(np.argmax(np.abs(grade_pct) > MAX_ABS_GRADE_PCT))
-        raise CycleError(
-            f"{path}: row {body[bad][0]}: grade_pct must lie in [-{MAX_ABS_GRADE_PCT:g}, {MAX_ABS_GRADE_PCT:g}] "
-            f"(got {grade_pct[bad]:g})"
+    _check_range(path, lines, speed_raw, speed_column, 0.0, MAX_SPEED[speed_column])
+    _check_range(path, lines, grade_pct, "grade_pct", -MAX_ABS_GRADE_PCT, MAX_ABS_GRADE_PCT)
+    if steps.max() - steps.min() > 1e-6:
+        notes.append(
+            f"{path}: uneven time steps ({steps.min():g} to {steps.max():g} s): resampled by linear interpolation"
         )
+        gap = int(np.argmax(steps))
+        if steps[gap] > GAP_NOTE_S:
+            notes.append(
+                f"{path}: a gap of {steps[gap]:g} s after t = {time_s[gap]:g} s (row {lines[gap]}): "
+                "speed interpolated linearly across it"
+            )
     speed_mps = np.asarray(SPEED_COLUMNS[speed_column](speed_raw), dtype=float)
-    return DriveCycle(name or path.stem, time_s, speed_mps, units.pct_to_frac(grade_pct))
+    return DriveCycle(name or path.stem, time_s, speed_mps, units.pct_to_frac(grade_pct), tuple(notes))
+
+
+_UNIT_HEADER = re.compile(r"^\s*(time|speed|grade)\s*[\[(]\s*([^\])]+?)\s*[\])]\s*$", re.IGNORECASE)
+_UNIT_NAMES = {
+    "time": {"s": "time_s", "sec": "time_s", "secs": "time_s", "seconds": "time_s"},
+    "speed": {
+        "km/h": "speed_kmh",
+        "kmh": "speed_kmh",
+        "kph": "speed_kmh",
+        "m/s": "speed_mps",
+        "mps": "speed_mps",
+        "mph": "speed_mph",
+        "mi/h": "speed_mph",
+    },
+    "grade": {"%": "grade_pct", "pct": "grade_pct", "percent": "grade_pct"},
+}
+
+
+def canonical_column(path: Path, line: int, cell: str) -> str:
+    """A header cell as a column name: ``speed_kmh`` as it is, or with its unit written out
+    (``speed [km/h]``, ``Speed (mph)``, ``time (s)``, ``grade [%]``)."""
+    name = cell.strip()
+    if name in KNOWN_COLUMNS:
+        return name
+    match = _UNIT_HEADER.match(name)
+    if match:
+        quantity, unit = match.group(1).lower(), match.group(2).strip().lower().replace(" ", "")
+        canonical = _UNIT_NAMES[quantity].get(unit)
+        if canonical is None:
+            known = ", ".join(_UNIT_NAMES[quantity])
+            raise CycleError(f"{path}: row {line}: column '{name}': unknown unit for {quantity} (known: {known})")
+        return canonical
+    return name
+
+
+def _drop_duplicates(path, time_s, speed, grade, lines, notes) -> tuple:
+    """Rows repeating the previous time: dropped if identical, an error if they disagree."""
+    repeat = np.flatnonzero(np.diff(time_s) == 0) + 1
+    if repeat.size == 0:
+        return time_s, speed, grade, lines
+    for i in repeat:
+        if speed[i] != speed[i - 1] or grade[i] != grade[i - 1]:
+            raise CycleError(
+                f"{path}: row {lines[i]}: time_s {time_s[i]:g} repeats row {lines[i - 1]} with a different value"
+            )
+    notes.append(f"{path}: {repeat.size} duplicate row(s) dropped (the first is row {lines[repeat[0]]})")
+    keep = np.ones(len(time_s), dtype=bool)
+    keep[repeat] = False
+    return time_s[keep], speed[keep], grade[keep], lines[keep]
+
+
+def _check_range(path: Path, lines, values, column: str, low: float, high: float) -> None:
+    bad = np.flatnonzero((values < low) | (values > high))
+    if bad.size:
+        i = int(bad[0])
+        what = ">= 0" if low == 0 and values[i] < 0 else f"within [{low:g}, {high:g}]"
+        raise CycleError(f"{path}: row {lines[i]}: {column} must be {what} (got {values[i]:g})")
 
 
 def _check_header(path: Path, line: int, columns: list[str]) -> None:

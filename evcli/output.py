@@ -41,9 +41,16 @@ def _umask() -> int:
     return mask
 
 
-def write_files(folder: Path, files: dict[str, str | bytes]) -> None:
-    """Write ``files`` (name -> text or bytes) into an existing folder, each flushed to disk."""
+def write_files(folder: Path, files: dict) -> None:
+    """Write ``files`` into an existing folder, each flushed to disk. A value is text, bytes, or a
+    function that writes into the open text file (for contents too large to hold in memory)."""
     for name, content in files.items():
+        if callable(content):
+            with open(folder / name, "w", encoding="utf-8", newline="\n") as f:
+                content(f)
+                f.flush()
+                os.fsync(f.fileno())
+            continue
         if isinstance(content, bytes):
             with open(folder / name, "wb") as f:
                 f.write(content)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import io
 import json
 import math
+from functools import partial
 
 import numpy as np
 from tabulate import tabulate
@@ -69,12 +70,22 @@ def _json_number(value: float):
     return float(value) if math.isfinite(value) else None
 
 
+CSV_ROWS_PER_BLOCK = 50_000  # a long trace is formatted block by block: memory stays bounded
+
+
+def write_trace_csv(columns: dict[str, np.ndarray], file) -> None:
+    """One vehicle's trace as CSV into an open text file: the TRACE_COLUMNS header, one row per step."""
+    file.write(",".join(TRACE_COLUMNS) + "\n")
+    rows = len(columns["time_s"])
+    for first in range(0, rows, CSV_ROWS_PER_BLOCK):
+        block = np.column_stack([columns[name][first : first + CSV_ROWS_PER_BLOCK] for name in TRACE_COLUMNS])
+        np.savetxt(file, block, fmt="%.7g", delimiter=",")
+
+
 def trace_csv(columns: dict[str, np.ndarray]) -> str:
-    """One vehicle's trace as CSV: the TRACE_COLUMNS header, one row per time step."""
-    table = np.column_stack([columns[name] for name in TRACE_COLUMNS])
+    """One vehicle's trace as CSV text (see :func:`write_trace_csv`)."""
     buffer = io.StringIO()
-    buffer.write(",".join(TRACE_COLUMNS) + "\n")
-    np.savetxt(buffer, table, fmt="%.7g", delimiter=",")
+    write_trace_csv(columns, buffer)
     return buffer.getvalue()
 
 
@@ -105,10 +116,11 @@ def summary_document(outcome: RunOutcome) -> dict:
     }
 
 
-def run_folder_files(outcome: RunOutcome, plots: bool = True, pool=None) -> dict[str, str | bytes]:
-    """Every file of a run folder: <method>.csv, report.md, summary.json and (``plots``) the
-    figures, which report.md embeds (drawn in ``pool`` if given)."""
-    files: dict[str, str | bytes] = {f"{m}.csv": trace_csv(outcome.trace(m)) for m in outcome.results}
+def run_folder_files(outcome: RunOutcome, plots: bool = True, pool=None) -> dict:
+    """Every file of a run folder: <method>.csv (written when the folder is, straight to disk),
+    report.md, summary.json and (``plots``) the figures, which report.md embeds (drawn in
+    ``pool`` if given)."""
+    files: dict = {f"{m}.csv": partial(_write_trace_of, outcome, m) for m in outcome.results}
     figures = {}
     if plots:
         from evcli.plots import run_figures
@@ -117,6 +129,10 @@ def run_folder_files(outcome: RunOutcome, plots: bool = True, pool=None) -> dict
     files["report.md"] = report_markdown(outcome, list(figures))
     files["summary.json"] = summary_json(outcome)
     return {**files, **figures}
+
+
+def _write_trace_of(outcome: RunOutcome, method: str, file) -> None:
+    write_trace_csv(outcome.trace(method), file)
 
 
 def summary_json(outcome: RunOutcome) -> str:
@@ -138,6 +154,8 @@ def report_markdown(outcome: RunOutcome, figures: list[str] = ()) -> str:
         lines += ["**Valid cycle result**: the vehicle followed the cycle within its limits.", ""]
     else:
         lines += ["**Not a valid cycle result.**", ""] + [f"- {p}" for p in outcome.problems] + [""]
+    if cycle.notes:
+        lines += ["Notes on the input:", "", *[f"- {note}" for note in cycle.notes], ""]
     lines += _vehicle_section(outcome) + _cycle_section(outcome) + _comparison_section(outcome, methods)
     if "forward" in outcome.results:
         lines += _tracking_section(outcome)

@@ -10,6 +10,7 @@ from __future__ import annotations
 import difflib
 import hashlib
 import json
+import reprlib
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
@@ -206,8 +207,15 @@ def _format_error(source: str, error: dict) -> str:
     else:
         message = error["msg"].removeprefix("Value error, ")
     got = error.get("input")
-    shown = "" if isinstance(got, dict) else f" (got {got!r})"
+    shown = "" if isinstance(got, dict) else f" (got {_short_repr(got)})"
     return f"{source}: {where}: {message}{shown}"
+
+
+def _short_repr(value: Any) -> str:
+    """repr of a bad value, bounded (it may be a huge or deeply nested structure)."""
+    short = reprlib.Repr()  # attributes, not keywords: Python 3.11 has no Repr(**limits)
+    short.maxlevel, short.maxlist, short.maxdict, short.maxstring, short.maxother = 2, 4, 4, 60, 60
+    return short.repr(value)
 
 
 def spec_from_mapping(data: Any, source: str) -> VehicleSpec:
@@ -225,8 +233,24 @@ def spec_from_mapping(data: Any, source: str) -> VehicleSpec:
         raise ConfigError(first + more) from None
 
 
+MAX_CONFIG_BYTES = 1_000_000  # a vehicle spec is a few kB; anything this large is not one
+MAX_YAML_ALIASES = 100  # anchors and aliases are allowed, an alias bomb is not
+
+
 class _UniqueKeyLoader(yaml.SafeLoader):
-    """Safe YAML loader that rejects duplicate keys instead of keeping the last one."""
+    """Safe YAML loader (no tag constructs an object) that rejects duplicate keys instead of
+    keeping the last one, and refuses more than MAX_YAML_ALIASES aliases (a 'billion laughs'
+    document would otherwise blow up when it is validated and reported)."""
+
+    def compose_node(self, parent, index):
+        if self.check_event(yaml.events.AliasEvent):
+            self._aliases = getattr(self, "_aliases", 0) + 1
+            if self._aliases > MAX_YAML_ALIASES:
+                event = self.peek_event()
+                raise yaml.composer.ComposerError(
+                    None, None, f"more than {MAX_YAML_ALIASES} aliases (an alias bomb?)", event.start_mark
+                )
+        return super().compose_node(parent, index)
 
 
 def _construct_mapping(loader, node, deep=False):
@@ -246,19 +270,30 @@ def load_spec(path: Path | str) -> VehicleSpec:
     """Read and validate a vehicle config YAML; every problem is a one-line ``ConfigError``."""
     path = Path(path)
     try:
+        if path.stat().st_size > MAX_CONFIG_BYTES:
+            raise ConfigError(
+                f"{path}: {path.stat().st_size} bytes; a vehicle config is at most {MAX_CONFIG_BYTES} bytes"
+            )
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise ConfigError(f"{path}: config file not found") from None
     except IsADirectoryError:
         raise ConfigError(f"{path}: is a folder, expected a config YAML file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ConfigError(f"{path}: cannot read config ({exc})") from None
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"{path}: not UTF-8 text (byte {exc.start}); expected a YAML config") from None
+    except OSError as exc:
+        raise ConfigError(f"{path}: cannot read config ({exc.strerror or exc})") from None
     try:
         data = yaml.load(text, Loader=_UniqueKeyLoader)  # a SafeLoader subclass: no tag constructs an object
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark else ""
-        raise ConfigError(f"{path}: {where}YAML syntax error: {exc.problem or exc.context}") from None
+        kind = (
+            "YAML error"
+            if isinstance(exc, yaml.constructor.ConstructorError | yaml.composer.ComposerError)
+            else "YAML syntax error"
+        )
+        raise ConfigError(f"{path}: {where}{kind}: {exc.problem or exc.context}") from None
     except yaml.YAMLError as exc:
         raise ConfigError(f"{path}: YAML error: {exc}") from None
     return spec_from_mapping(data, str(path))

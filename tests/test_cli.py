@@ -139,8 +139,12 @@ BAD_INPUTS = {
         ["trace.csv", "row 3", "speed_kmh", "finite number"],
     ),
     "time not increasing": (
-        lambda t: ["run", FOCUS_YAML, "--cycle", _csv(t, "time_s,speed_kmh\n0,0\n2,5\n2,6\n")],
+        lambda t: ["run", FOCUS_YAML, "--cycle", _csv(t, "time_s,speed_kmh\n0,0\n2,5\n1,6\n")],
         ["trace.csv", "row 4", "time_s must increase"],
+    ),
+    "conflicting duplicate time": (
+        lambda t: ["run", FOCUS_YAML, "--cycle", _csv(t, "time_s,speed_kmh\n0,0\n2,5\n2,6\n")],
+        ["trace.csv", "row 4", "repeats row 3 with a different value"],
     ),
     "negative speed": (
         lambda t: ["run", FOCUS_YAML, "--cycle", _csv(t, "time_s,speed_mps\n0,0\n1,-3\n")],

@@ -22,7 +22,7 @@ from evcli.engine.backward import schedule_request_n
 from evcli.engine.parallel import in_parallel
 from evcli.engine.trace import StepInputs, equivalent_pedal_frac, road_loads
 from evcli.physics import motor, transmission
-from evcli.physics.powertrain import battery_limits_traction, traction_torque_limit_nm
+from evcli.physics.powertrain import battery_limits_traction, traction_ac_budget_w, traction_torque_limit_nm
 from evcli.physics.vehicle import VehicleParams
 
 FEEDFORWARD_CHUNK = 16  # vehicles whose feed-forward is computed together
@@ -75,6 +75,9 @@ def forward_steps(vehicle: VehicleParams, grid: CycleGrid, latch_step=None) -> S
     half_dt_n = 0.5 * dt_n
     zero = np.zeros(n)
     max_drive_n = vehicle.max_torque_nm * drive_n_per_nm
+    rad_s_per_mps = vehicle.gear_ratio / vehicle.wheel_radius_m
+    ac_budget_w = traction_ac_budget_w(vehicle)
+    loss_coeffs = vehicle.motor_loss_coeffs()
     max_drive_w = vehicle.max_power_w * vehicle.transmission_efficiency
 
     # per-step records, touched once up front so that the loop's row writes stay cheap
@@ -100,9 +103,11 @@ def forward_steps(vehicle: VehicleParams, grid: CycleGrid, latch_step=None) -> S
             resist_n = aero_n_per_v2 * v * v + rolling_flat_n
         # eqs. (9)-(10) carried to the wheel by eq. (11): min(T_max G eta / r, P_max eta / v)
         drive_limit_n = motor.torque_limit_nm(v, max_drive_n, max_drive_w)
-        if battery_binds or any_latched:  # the battery's limit only ever lowers it (np.minimum is exact)
-            battery_nm = traction_torque_limit_nm(v, vehicle, (k < latch) if any_latched else True)
-            drive_limit_n = np.minimum(drive_limit_n, battery_nm * drive_n_per_nm)
+        if battery_binds:  # the battery's limit only ever lowers it (np.minimum is exact)
+            battery_nm = motor.torque_for_electrical_power_nm(ac_budget_w, v * rad_s_per_mps, *loss_coeffs)
+            drive_limit_n = np.minimum(drive_limit_n, np.maximum(battery_nm, zero) * drive_n_per_nm)
+        if any_latched:  # a battery at its SOC floor gives nothing
+            drive_limit_n = drive_limit_n * (k < latch)
         # the power limit holds over the step: read it again at the mean speed the step is heading
         # for, predicted from the last step's acceleration
         drive_n = motor.torque_limit_nm(v + a * half_dt_n, np.maximum(u, zero) * drive_limit_n, max_drive_w)

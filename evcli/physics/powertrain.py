@@ -40,13 +40,13 @@ def traction_torque_limit_nm(speed_mps, vehicle: VehicleParams, can_discharge):
     limit_nm = motor.torque_limit_nm(speed_rad_s, vehicle.max_torque_nm, vehicle.max_power_w)
     if battery_limits_traction(vehicle, float(np.max(speed_mps))):
         battery_nm = motor.torque_for_electrical_power_nm(
-            _traction_ac_budget_w(vehicle), speed_rad_s, *vehicle.motor_loss_coeffs()
+            traction_ac_budget_w(vehicle), speed_rad_s, *vehicle.motor_loss_coeffs()
         )
         limit_nm = np.minimum(limit_nm, battery_nm)  # exact: where the battery does not bind, nothing changes
     return np.where(can_discharge, np.maximum(limit_nm, 0.0), 0.0)
 
 
-def _traction_ac_budget_w(vehicle: VehicleParams):
+def traction_ac_budget_w(vehicle: VehicleParams):
     """AC power the motor may draw: eq. (15)'s limit less the auxiliaries, through the inverter  [W]."""
     dc_budget_w = np.maximum(vehicle.max_discharge_power_w - vehicle.aux_power_w, 0.0)
     return motor.inverter_ac_power_w(dc_budget_w, vehicle.inverter_efficiency)
@@ -62,7 +62,7 @@ def battery_limits_traction(vehicle: VehicleParams, top_speed_mps: float) -> boo
     """
     top_rad_s = transmission.motor_speed_rad_s(top_speed_mps, vehicle.gear_ratio, vehicle.wheel_radius_m)
     base_rad_s = np.minimum(vehicle.max_power_w / vehicle.max_torque_nm, top_rad_s)
-    budget_w = _traction_ac_budget_w(vehicle)
+    budget_w = traction_ac_budget_w(vehicle)
     for speed_rad_s in (base_rad_s, top_rad_s):
         torque_nm = motor.torque_limit_nm(speed_rad_s, vehicle.max_torque_nm, vehicle.max_power_w)
         if np.any(motor.electrical_power_w(torque_nm, speed_rad_s, *vehicle.motor_loss_coeffs()) >= budget_w):
