@@ -182,6 +182,8 @@ def load_cycle_csv(path: Path | str, name: str | None = None) -> DriveCycle:
     grade_pct = data.get("grade_pct", np.zeros_like(time_s))
     notes: list[str] = []
     time_s, speed_raw, grade_pct, lines = _drop_duplicates(path, time_s, speed_raw, grade_pct, lines, notes)
+    if len(time_s) < 2:
+        raise CycleError(f"{path}: one distinct sample after dropping duplicates; a cycle needs at least two")
     steps = np.diff(time_s)
     if np.any(steps <= 0):
         bad = int(np.argmax(steps <= 0)) + 1

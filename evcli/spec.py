@@ -294,8 +294,8 @@ def load_spec(path: Path | str) -> VehicleSpec:
             else "YAML syntax error"
         )
         raise ConfigError(f"{path}: {where}{kind}: {exc.problem or exc.context}") from None
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"{path}: YAML error: {exc}") from None
+    except yaml.YAMLError as exc:  # e.g. a reader error (a control character): one line all the same
+        raise ConfigError(f"{path}: YAML error: {' '.join(str(exc).split())}") from None
     return spec_from_mapping(data, str(path))
 
 

@@ -70,16 +70,18 @@ def battery_limits_traction(vehicle: VehicleParams, top_speed_mps: float) -> boo
     return False
 
 
-def regen_torque_limit_nm(speed_mps, vehicle: VehicleParams, charge_limit_w):
-    """Largest regenerating torque magnitude at a speed: motor envelope x low-speed fade, and the
-    battery's charge acceptance ``charge_limit_w`` [W, >= 0] (the aux load is fed first)  [N m],
-    returned as a value >= 0."""
+def regen_torque_limit_nm(speed_mps, power_speed_mps, vehicle: VehicleParams, charge_limit_w, aux_w):
+    """Largest regenerating torque magnitude  [N m], returned as a value >= 0: the motor envelope x
+    low-speed fade at ``speed_mps``, and the battery's charge acceptance ``charge_limit_w`` [W, >= 0]
+    at ``power_speed_mps``, the speed at which the step's power is evaluated (the auxiliaries,
+    ``aux_w``, are fed first)."""
     speed_rad_s = transmission.motor_speed_rad_s(speed_mps, vehicle.gear_ratio, vehicle.wheel_radius_m)
     envelope_nm = motor.torque_limit_nm(speed_rad_s, vehicle.max_torque_nm, vehicle.max_power_w)
     fade = brakes.regen_fade_factor(speed_mps, vehicle.regen_fade_zero_speed_mps, vehicle.regen_fade_full_speed_mps)
-    dc_floor_w = -(charge_limit_w + vehicle.aux_power_w)
+    dc_floor_w = -(charge_limit_w + aux_w)
     ac_floor_w = motor.inverter_ac_power_w(dc_floor_w, vehicle.inverter_efficiency)
-    battery_nm = -motor.torque_for_electrical_power_nm(ac_floor_w, speed_rad_s, *vehicle.motor_loss_coeffs())
+    power_rad_s = transmission.motor_speed_rad_s(power_speed_mps, vehicle.gear_ratio, vehicle.wheel_radius_m)
+    battery_nm = -motor.torque_for_electrical_power_nm(ac_floor_w, power_rad_s, *vehicle.motor_loss_coeffs())
     return np.maximum(np.minimum(envelope_nm * fade, battery_nm), 0.0)
 
 
@@ -100,7 +102,9 @@ def split_wheel_force(
     )
     traction_nm = traction_torque_limit_nm(limit_speed_mps, vehicle, can_discharge)
     drive_nm = np.minimum(wanted_nm, traction_nm)
-    regen_nm = np.maximum(wanted_nm, -regen_torque_limit_nm(limit_speed_mps, vehicle, charge_limit_w))
+    aux_w = np.where(can_discharge, vehicle.aux_power_w, 0.0)
+    regen_limit_nm = regen_torque_limit_nm(limit_speed_mps, mean_speed_mps, vehicle, charge_limit_w, aux_w)
+    regen_nm = np.maximum(wanted_nm, -regen_limit_nm)
     torque_nm = np.where(request_n >= 0.0, drive_nm, regen_nm)
     if not np.all(can_discharge):
         speed_rad_s = transmission.motor_speed_rad_s(mean_speed_mps, vehicle.gear_ratio, vehicle.wheel_radius_m)

@@ -1,0 +1,288 @@
+"""Hostile inputs, extreme vehicles, interrupted and failing writes: evsim's own error or a valid
+result, never another exception, never a NaN, never a partial file."""
+
+from __future__ import annotations
+
+import errno
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from evcli.cycles import bundled_cycle_names, load_cycle_csv, resolve_cycle
+from evcli.errors import EvsimError
+from evcli.report import report_markdown, summary_document
+from evcli.runner import run_vehicles
+from evcli.spec import VehicleSpec, load_spec, spec_from_mapping
+from tests.conftest import FOCUS_YAML, REPO, constant_cycle, invoke, run_one, variant
+
+FUZZ_EXAMPLES = 200  # per fuzz test; four fuzz tests: 800 examples in every CI run
+FUZZ = settings(max_examples=FUZZ_EXAMPLES, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+
+
+# ---------------------------------------------------------------- fuzzing the loaders
+
+
+@FUZZ
+@given(st.binary(max_size=2000))
+def test_config_loader_on_any_bytes(tmp_path, data):
+    path = tmp_path / "fuzz.yaml"
+    path.write_bytes(data)
+    try:
+        assert isinstance(load_spec(path), VehicleSpec)
+    except EvsimError as exc:
+        assert str(exc).startswith(str(path)) and "\n" not in str(exc)
+
+
+YAML_VALUES = st.recursive(
+    st.none() | st.booleans() | st.integers() | st.floats(allow_nan=True) | st.text(max_size=20),
+    lambda inner: st.lists(inner, max_size=3) | st.dictionaries(st.text(max_size=8), inner, max_size=3),
+    max_leaves=8,
+)
+
+
+@FUZZ
+@given(st.data())
+def test_config_validation_on_mutated_specs(focus, data):
+    spec = focus.model_dump(mode="json")
+    section = data.draw(st.sampled_from(sorted(k for k, v in spec.items() if isinstance(v, dict))))
+    key = data.draw(st.sampled_from([*spec[section], "typo_key"]))
+    spec[section][key] = data.draw(YAML_VALUES)
+    try:
+        assert isinstance(spec_from_mapping(spec, "fuzz.yaml"), VehicleSpec)
+    except EvsimError as exc:
+        message = str(exc)
+        assert message.startswith("fuzz.yaml: ") and "\n" not in message and len(message) < 2000
+
+
+@FUZZ
+@given(st.binary(max_size=2000))
+def test_cycle_loader_on_any_bytes(tmp_path, data):
+    path = tmp_path / "fuzz.csv"
+    path.write_bytes(data)
+    try:
+        cycle = load_cycle_csv(path)
+        assert np.all(np.isfinite(cycle.speed_mps)) and np.all(np.diff(cycle.time_s) > 0)
+    except EvsimError as exc:
+        assert str(exc).startswith(str(path)) and "\n" not in str(exc)
+
+
+CSV_CELLS = st.one_of(
+    st.floats(allow_nan=True, allow_infinity=True).map(repr),
+    st.integers(-100, 10_000).map(str),
+    st.sampled_from(["", " ", "abc", "1e309", "-0", "nan", "inf", '"5"', "1,5"]),
+)
+
+
+@FUZZ
+@given(
+    st.sampled_from(["time_s,speed_kmh", "time_s,speed_mph,grade_pct", "time (s),speed [km/h]", "time_s", "t,v"]),
+    st.lists(st.lists(CSV_CELLS, min_size=1, max_size=3), max_size=30),
+    st.sampled_from(["\n", "\r\n"]),
+    st.booleans(),
+)
+def test_cycle_loader_on_csv_like_text(tmp_path, header, rows, newline, bom):
+    text = newline.join([header, *(",".join(r) for r in rows)]) + newline
+    path = tmp_path / "fuzz.csv"
+    path.write_bytes((b"\xef\xbb\xbf" if bom else b"") + text.encode())
+    try:
+        cycle = load_cycle_csv(path)
+        assert np.all(np.isfinite(cycle.speed_mps)) and np.all(cycle.speed_mps >= 0)
+    except EvsimError as exc:
+        assert str(exc).startswith(str(path)) and "\n" not in str(exc)
+
+
+# ---------------------------------------------------------------- cycle CSVs
+
+
+def _write(tmp_path, text: str | bytes, name="trace.csv"):
+    path = tmp_path / name
+    path.write_bytes(text if isinstance(text, bytes) else text.encode())
+    return path
+
+
+def test_logged_trace_with_bom_crlf_comments_units_duplicates_and_gaps(tmp_path):
+    text = (
+        "\ufeff# logged 2026-12-01\r\ntime (s),Speed [km/h],grade [%]\r\n"
+        "0,0,0\r\n1,10,1\r\n1,10,1\r\n2,20,1\r\n40,0,0\r\n"
+    )
+    cycle = load_cycle_csv(_write(tmp_path, text))
+    assert cycle.time_s.tolist() == [0, 1, 2, 40]
+    assert cycle.speed_mps[2] == pytest.approx(20 / 3.6)
+    notes = " ".join(cycle.notes)
+    assert "1 duplicate row(s) dropped" in notes and "uneven time steps" in notes and "a gap of 38 s" in notes
+
+
+@pytest.mark.parametrize(
+    ("text", "expected"),
+    [
+        ("", "empty file"),
+        ("time_s,speed_kmh\n", "no data rows"),
+        ("time_s,speed_kmh\n0,0\n", "only one data row"),
+        ("time_s,speed_kmh\n0,0\n1,10000\n", "speed_kmh must be within [0, 500]"),
+        ("time_s,speed_kmh,grade_pct\n0,0,0\n1,10,300\n", "grade_pct must be within [-100, 100]"),
+        ("time_s,speed [furlong/fortnight]\n0,0\n1,1\n", "unknown unit for speed"),
+        (b"time_s,speed_kmh\n0,0\n1,\xff\n", "not UTF-8"),
+        (b"time_s,speed_kmh\n0,0\x00\n", "NUL"),
+    ],
+)
+def test_bad_cycle_files_say_what_is_wrong(tmp_path, text, expected):
+    with pytest.raises(EvsimError, match=None) as caught:
+        load_cycle_csv(_write(tmp_path, text))
+    assert expected in str(caught.value)
+
+
+def test_a_day_of_10_hz_log_runs(tmp_path):
+    # 24 h at 10 Hz: 864,001 samples, UDDS over and over; the backward engine works on them as given
+    udds = resolve_cycle("udds")
+    time_s = np.arange(0, 864_001) / 10.0
+    speed_kmh = np.interp(time_s % udds.duration_s, udds.time_s, udds.speed_mps * 3.6)
+    path = tmp_path / "day.csv"
+    np.savetxt(path, np.column_stack([time_s, speed_kmh]), fmt="%.1f,%.3f", header="time_s,speed_kmh", comments="")
+    out = tmp_path / "out"
+    big = tmp_path / "big.yaml"
+    big.write_text(FOCUS_YAML.read_text().replace("capacity_kwh: 23 ", "capacity_kwh: 500 "))
+    result = invoke("run", big, "--cycle", path, "--method", "backward", "--out", out)
+    assert result.exit_code == 0, result.output
+    summary = json.loads((out / "summary.json").read_text())["methods"]["backward"]
+    assert summary["distance_km"] == pytest.approx(86400 / udds.duration_s * udds.distance_m / 1000, rel=2e-3)
+    with open(out / "backward.csv") as trace:
+        assert sum(1 for _ in trace) == 864_002  # header + every sample
+
+
+# ---------------------------------------------------------------- YAML
+
+
+@pytest.mark.parametrize(
+    ("text", "expected"),
+    [
+        ("name: !!python/object/apply:os.system ['true']\n", "could not determine a constructor"),
+        ("name: a\nname: b\n", "duplicate key 'name'"),
+        ("- 1\n- 2\n", "expected a mapping"),
+        ("42\n", "expected a mapping"),
+        ("a: &a [1, 2]\n" + "".join(f"k{i}: *a\n" for i in range(150)), "more than 100 aliases"),
+    ],
+)
+def test_hostile_yaml_is_refused(tmp_path, text, expected):
+    path = tmp_path / "c.yaml"
+    path.write_text(text)
+    started = time.perf_counter()
+    with pytest.raises(EvsimError) as caught:
+        load_spec(path)
+    assert expected in str(caught.value) and time.perf_counter() - started < 2.0
+
+
+def test_safe_loading_constructs_no_object(tmp_path):
+    path = tmp_path / "c.yaml"
+    path.write_text("name: !!python/name:os.system\n")
+    with pytest.raises(EvsimError):
+        load_spec(path)
+
+
+# ---------------------------------------------------------------- physics edge cases
+
+
+@pytest.mark.parametrize("method", ["backward", "forward"])
+def test_a_cycle_that_never_moves(focus, method):
+    summary, trace = run_one(focus, constant_cycle(0.0, 120.0), method)
+    assert summary["distance_km"] == 0.0 and math.isnan(summary["consumption_kwh_per_100km"])
+    assert summary["aux_energy_kwh"] == pytest.approx(focus.auxiliaries.power_w * 120 / 3.6e6)
+    assert all(np.all(np.isfinite(column)) for column in trace.values())
+
+
+@pytest.mark.parametrize("method", ["backward", "forward"])
+def test_a_steep_downhill_regenerates_no_more_than_the_battery_accepts(focus, method):
+    # 25 m/s down a 15 % slope: ~40 kW to brake, the battery takes 50 kW minus what it already has
+    summary, trace = run_one(
+        variant(focus, **{"battery.max_charge_power_kw": 20.0}), constant_cycle(25.0, 300.0, -0.15), method
+    )
+    assert trace["battery_power_w"].min() >= -20_000.0 * (1 + 1e-9)
+    assert summary["friction_brake_kwh"] > 0.5 and abs(summary["ledger_residual_pct"]) < 1e-6
+
+
+# ---------------------------------------------------------------- outputs
+
+
+def test_sigterm_leaves_no_partial_output(tmp_path):
+    udds = resolve_cycle("udds")
+    long_cycle = tmp_path / "long.csv"
+    time_s = np.arange(0, 20 * 1369 + 1.0)
+    speed = np.interp(time_s % udds.duration_s, udds.time_s, udds.speed_mps * 3.6)
+    np.savetxt(long_cycle, np.column_stack([time_s, speed]), fmt="%.0f,%.3f", header="time_s,speed_kmh", comments="")
+    out = tmp_path / "out"
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    process = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "evcli.cli",
+            "run",
+            str(FOCUS_YAML),
+            "--cycle",
+            str(long_cycle),
+            "--out",
+            str(out),
+            "--no-plots",
+        ],
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    time.sleep(3.0)  # well into the forward loop, before anything is written
+    process.send_signal(signal.SIGTERM)
+    _, stderr = process.communicate(timeout=60)
+    assert process.returncode == 130, stderr  # 128 + SIGINT: unwound like Ctrl-C
+    assert list(tmp_path.iterdir()) == [long_cycle]  # no output folder, no staging folder
+
+
+def test_an_unwritable_output_folder_is_a_clear_error(tmp_path):
+    result = invoke("run", FOCUS_YAML, "--cycle", "ece15", "--out", "/proc/evsim-cannot-write-here")
+    assert result.exit_code == 2
+    assert result.stderr.startswith("evsim: error: /proc/evsim-cannot-write-here: cannot write output")
+
+
+def test_a_full_disk_is_a_clear_error_and_leaves_nothing(tmp_path, monkeypatch):
+    import evcli.output
+
+    def full(_fd):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(evcli.output.os, "fsync", full)
+    out = tmp_path / "out"
+    result = invoke("run", FOCUS_YAML, "--cycle", "ece15", "--out", out)
+    assert result.exit_code == 2 and "No space left on device" in result.stderr
+    assert list(tmp_path.iterdir()) == []
+
+
+# ---------------------------------------------------------------- no NaN anywhere
+
+
+def _finite_or_null(document) -> bool:
+    if isinstance(document, dict):
+        return all(_finite_or_null(v) for v in document.values())
+    if isinstance(document, list):
+        return all(_finite_or_null(v) for v in document)
+    return not isinstance(document, float) or math.isfinite(document)
+
+
+def test_no_nan_or_infinity_in_any_trace_report_or_summary():
+    configs = sorted((REPO / "configs").glob("*.yaml"))
+    specs = [load_spec(p) for p in configs]
+    for name in bundled_cycle_names():
+        for outcome in run_vehicles(specs, [str(p) for p in configs], resolve_cycle(name)):
+            for method in outcome.results:
+                trace = outcome.trace(method)
+                assert all(np.all(np.isfinite(v)) for v in trace.values()), (name, method)
+            document = json.loads(json.dumps(summary_document(outcome), allow_nan=False))
+            assert _finite_or_null(document)
+            report = report_markdown(outcome)
+            assert not any(token in report.lower().split() for token in ("nan", "inf", "-inf")), name
