@@ -244,9 +244,11 @@ def _tracking_section(outcome: RunOutcome) -> list[str]:
         ("Inside the EPA band (2 mph, +/-1 s)", f"{s['epa_band_inside_pct']:.2f} % of the time"),
         (
             "Outside the EPA band",
-            f"{s['epa_band_outside_s']:.1f} s (longest excursion {s['epa_longest_excursion_s']:.1f} s)",
+            f"{s['epa_band_outside_s']:.1f} s in {s['epa_excursions']:.0f} excursion(s), "
+            f"the longest {s['epa_longest_excursion_s']:.1f} s",
         ),
         ("Distance short of the schedule", f"{s['distance_short_km'] * 1000:.1f} m"),
+        ("Battery at its power limit (eq. 15)", f"{s['battery_power_limited_s']:.1f} s"),
     ]
     return ["## Forward tracking quality", "", *_table(rows, ["", ""])]
 

@@ -81,7 +81,8 @@ def validity_problems(outcome: RunOutcome) -> list[str]:
             )
         if s["epa_longest_excursion_s"] >= EPA_TOLERATED_EXCURSION_S:
             problems.append(
-                f"{method}: outside the EPA speed band for {s['epa_band_outside_s']:.1f} s "
+                f"{method}: {s['epa_excursions']:.0f} excursion(s) from the EPA speed band, worst speed miss "
+                f"{s['speed_max_error_kmh']:.1f} km/h, {s['epa_band_outside_s']:.1f} s outside in all "
                 f"(longest excursion {s['epa_longest_excursion_s']:.1f} s; "
                 f"{EPA_TOLERATED_EXCURSION_S:g} s is tolerated), "
                 f"{s['distance_short_km'] * 1000:.0f} m short of the schedule's distance"

@@ -31,6 +31,8 @@ UNCHANGED_BY_MASS = {  # backward: the schedule's speeds do not depend on the ma
     "speed_max_error_kmh",
     "epa_band_outside_s",
     "epa_band_inside_pct",
+    "epa_excursions",
+    "battery_power_limited_s",
     "epa_longest_excursion_s",
     "distance_short_km",
     "shortfall_time_s",

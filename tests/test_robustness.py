@@ -286,3 +286,26 @@ def test_no_nan_or_infinity_in_any_trace_report_or_summary():
             assert _finite_or_null(document)
             report = report_markdown(outcome)
             assert not any(token in report.lower().split() for token in ("nan", "inf", "-inf")), name
+
+
+@pytest.mark.parametrize("method", ["backward", "forward"])
+def test_a_battery_at_its_power_limit_never_goes_below_its_minimum_voltage(focus, method):
+    # V_min = 340 V of 350 V: eq. (15) allows 340 * 10 / 0.1 = 34 kW, far below the motor's 107 kW
+    weak_pack = variant(focus, **{"battery.min_voltage_v": 340.0})
+    summary, trace = run_one(weak_pack, resolve_cycle("us06"), method)
+    assert summary["battery_power_limited_s"] > 10.0
+    assert trace["battery_voltage_v"].min() >= 340.0 - 1e-6
+    assert trace["battery_power_w"].max() <= 34_000.0 * (1 + 1e-6)
+
+
+def test_a_weak_vehicle_reports_its_misses(tmp_path):
+    weak = tmp_path / "weak.yaml"
+    weak.write_text(FOCUS_YAML.read_text().replace("max_power_kw: 107", "max_power_kw: 20"))
+    result = invoke("run", weak, "--cycle", "us06", "--out", tmp_path / "o")
+    assert result.exit_code == 1
+    summary = json.loads((tmp_path / "o" / "summary.json").read_text())
+    forward = summary["methods"]["forward"]
+    assert forward["epa_excursions"] >= 1 and forward["speed_max_error_kmh"] > 3.2  # 2 mph
+    assert forward["distance_short_km"] > 0 and not summary["valid"]
+    assert any("excursion(s) from the EPA speed band" in p for p in summary["problems"])
+    assert any(p.startswith("backward: the powertrain could not deliver") for p in summary["problems"])

@@ -96,6 +96,10 @@ def summarize(trace: Trace, vehicle: VehicleParams) -> dict[str, np.ndarray]:
     out.update(_mechanics(trace, vehicle, dt_s))
     out.update(_tracking(trace, dt_s))
     out.update(_limits(trace, dt_s))
+    # eq. (15) caps the discharge power, so the terminal voltage never falls below its minimum:
+    # the time spent at that cap is when the battery, not the motor, limited the vehicle
+    at_cap = c["battery_power_w"] >= vehicle.max_discharge_power_w * (1.0 - 1e-9)
+    out["battery_power_limited_s"] = at_cap.sum(axis=0) * dt_s
     return out
 
 
@@ -133,6 +137,7 @@ def _tracking(trace: Trace, dt_s: float) -> dict[str, np.ndarray]:
         "epa_band_outside_s": outside.sum(axis=0) * dt_s,
         "epa_band_inside_pct": (1.0 - outside.sum(axis=0) / samples) * units.PCT_PER_FRAC,
         "epa_longest_excursion_s": longest_run(outside) * dt_s,
+        "epa_excursions": np.sum(np.diff(outside.astype(np.int8), axis=0, prepend=0) == 1, axis=0).astype(float),
         "distance_short_km": (schedule_m - c["distance_m"][-1]) / units.M_PER_KM,
     }
 
