@@ -294,8 +294,11 @@ def test_a_battery_at_its_power_limit_never_goes_below_its_minimum_voltage(focus
     weak_pack = variant(focus, **{"battery.min_voltage_v": 340.0})
     summary, trace = run_one(weak_pack, resolve_cycle("us06"), method)
     assert summary["battery_power_limited_s"] > 10.0
-    assert trace["battery_voltage_v"].min() >= 340.0 - 1e-6
-    assert trace["battery_power_w"].max() <= 34_000.0 * (1 + 1e-6)
+    # backward meets the limit exactly; the forward loop reads it at the step's predicted mean
+    # speed, which misses the actual one by O(dt^2)
+    slack = 1e-9 if method == "backward" else 1e-4
+    assert trace["battery_voltage_v"].min() >= 340.0 * (1 - slack)
+    assert trace["battery_power_w"].max() <= 34_000.0 * (1 + slack)
 
 
 def test_a_weak_vehicle_reports_its_misses(tmp_path):

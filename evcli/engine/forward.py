@@ -108,9 +108,13 @@ def forward_steps(vehicle: VehicleParams, grid: CycleGrid, latch_step=None) -> S
             drive_limit_n = np.minimum(drive_limit_n, np.maximum(battery_nm, zero) * drive_n_per_nm)
         if any_latched:  # a battery at its SOC floor gives nothing
             drive_limit_n = drive_limit_n * (k < latch)
-        # the power limit holds over the step: read it again at the mean speed the step is heading
+        # the power limits hold over the step: read them again at the mean speed the step is heading
         # for, predicted from the last step's acceleration
-        drive_n = motor.torque_limit_nm(v + a * half_dt_n, np.maximum(u, zero) * drive_limit_n, max_drive_w)
+        mid_mps = v + a * half_dt_n
+        drive_n = motor.torque_limit_nm(mid_mps, np.maximum(u, zero) * drive_limit_n, max_drive_w)
+        if battery_binds:
+            battery_nm = motor.torque_for_electrical_power_nm(ac_budget_w, mid_mps * rad_s_per_mps, *loss_coeffs)
+            drive_n = np.minimum(drive_n, np.maximum(battery_nm, zero) * drive_n_per_nm)
         force_n = drive_n + np.minimum(u, zero) * brake_n
         a = (force_n - resist_n) * inv_mass
         v_next = v + a * dt_n

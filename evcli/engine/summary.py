@@ -18,6 +18,7 @@ from evcli.physics import brakes
 from evcli.physics.vehicle import VehicleParams
 
 SHORTFALL_TOLERANCE_N = 1.0  # a shortfall smaller than this is rounding, not a limit
+POWER_LIMIT_BAND = 0.005  # within 0.5 % of the eq. (15) limit counts as at it (the forward loop predicts it)
 
 
 def column_sum(values: np.ndarray) -> np.ndarray:
@@ -98,7 +99,7 @@ def summarize(trace: Trace, vehicle: VehicleParams) -> dict[str, np.ndarray]:
     out.update(_limits(trace, dt_s))
     # eq. (15) caps the discharge power, so the terminal voltage never falls below its minimum:
     # the time spent at that cap is when the battery, not the motor, limited the vehicle
-    at_cap = c["battery_power_w"] >= vehicle.max_discharge_power_w * (1.0 - 1e-9)
+    at_cap = c["battery_power_w"] >= vehicle.max_discharge_power_w * (1.0 - POWER_LIMIT_BAND)
     out["battery_power_limited_s"] = at_cap.sum(axis=0) * dt_s
     return out
 
