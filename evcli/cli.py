@@ -47,6 +47,13 @@ class Method(StrEnum):
     backward = "backward"
 
 
+MethodOption = Annotated[Method, typer.Option("--method", "-m", help="Which engines to run.")]
+ForceOption = Annotated[
+    bool, typer.Option("--force", help="Replace an --out folder even if it does not hold evsim results.")
+]
+NoPlotsOption = Annotated[bool, typer.Option("--no-plots", help="Write no figures (PNG) and embed none.")]
+
+
 def _fail(message: str, code: int = 2) -> None:
     typer.echo(f"evsim: error: {message}", err=True)
     raise typer.Exit(code)
@@ -91,10 +98,8 @@ def run(
     out: Annotated[
         Path | None, typer.Option("--out", "-o", help="Output folder. Default: outputs/<config>-<cycle>.")
     ] = None,
-    method: Annotated[Method, typer.Option("--method", "-m", help="Which engines to run.")] = Method.both,
-    force: Annotated[
-        bool, typer.Option("--force", help="Replace an existing --out folder even if it is not an evsim run.")
-    ] = False,
+    method: MethodOption = Method.both,
+    force: ForceOption = False,
     allow_invalid: Annotated[
         bool,
         typer.Option(
@@ -102,7 +107,7 @@ def run(
         ),
     ] = False,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="Print nothing but errors.")] = False,
-    no_plots: Annotated[bool, typer.Option("--no-plots", help="Write no figures (PNG) and embed none.")] = False,
+    no_plots: NoPlotsOption = False,
 ) -> None:
     """Simulate one vehicle over one cycle; write forward.csv, backward.csv, report.md, summary.json
     and the figures (PNG, embedded in report.md).
@@ -163,19 +168,17 @@ def batch(
     cycles: Annotated[str, typer.Option("--cycles", help="Comma-separated cycle names or CSV paths.")] = ",".join(
         DEFAULT_CYCLES
     ),
-    method: Annotated[Method, typer.Option("--method", "-m", help="Which engines to run.")] = Method.both,
+    method: MethodOption = Method.both,
     out: Annotated[Path, typer.Option("--out", "-o", help="Batch output folder.")] = Path("outputs/batch"),
     jobs: Annotated[
         int, typer.Option("--jobs", "-j", min=1, help="Processes for independent cycles (default: one per core).")
     ] = os.cpu_count() or 1,
-    force: Annotated[
-        bool, typer.Option("--force", help="Replace an --out folder that does not hold evsim results.")
-    ] = False,
+    force: ForceOption = False,
     allow_invalid: Annotated[
         bool, typer.Option("--allow-invalid", help="Exit 0 even when some vehicle cannot follow some cycle.")
     ] = False,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar, no table; errors only.")] = False,
-    no_plots: Annotated[bool, typer.Option("--no-plots", help="Write no figures (PNG).")] = False,
+    no_plots: NoPlotsOption = False,
 ) -> None:
     """Run every config over every cycle into OUT/<config>-<cycle>/ (as 'evsim run' writes them),
     plus OUT/summary.md, OUT/summary.csv and OUT/batch.json (what 'evsim diff' reads).
@@ -234,18 +237,16 @@ def sweep(
         list[str] | None,
         typer.Option("--vary", help="PATH=start:stop:count or PATH=a,b,c (repeat for a Cartesian product)."),
     ] = None,
-    method: Annotated[Method, typer.Option("--method", "-m", help="Which engines to run.")] = Method.both,
+    method: MethodOption = Method.both,
     samples: Annotated[
         int | None, typer.Option("--samples", help="Draw this many Latin-hypercube variants inside the ranges.")
     ] = None,
     seed: Annotated[int, typer.Option("--seed", help="Seed of --samples.")] = 0,
     out: Annotated[Path | None, typer.Option("--out", "-o", help="Default: outputs/<config>-<cycle>-sweep.")] = None,
     traces: Annotated[bool, typer.Option("--traces", help="Also write every variant's trace CSV (large).")] = False,
-    force: Annotated[
-        bool, typer.Option("--force", help="Replace an --out folder that does not hold evsim results.")
-    ] = False,
+    force: ForceOption = False,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar, no summary; errors only.")] = False,
-    no_plots: Annotated[bool, typer.Option("--no-plots", help="Write no figures (PNG).")] = False,
+    no_plots: NoPlotsOption = False,
 ) -> None:
     """Run many variants of one vehicle through the vectorised engines; write sweep.csv (one row per
     variant: its values and every summary metric), sweep.md (spread, best and worst, sensitivity)
