@@ -38,12 +38,14 @@ def test_motor_loss_eq7_at_a_given_point():
     assert motor.electrical_power_w(-100.0, 300.0, 0.12, 0.01, 1.2e-5, 50.0) == pytest.approx(-30_000 + 1577)
 
 
-@pytest.mark.parametrize("torque_nm", [-240.0, -50.0, 0.0, 10.0, 250.0])
-@pytest.mark.parametrize("speed_rad_s", [5.0, 300.0, 900.0])
+# (torque, speed) pairs on the branch where power rises with torque, T >= -w / (2 k_c): beyond it
+# eq. (8) has a second root, which the inverse deliberately does not return
+INVERTIBLE = [(t, w) for t in (-240.0, -50.0, 0.0, 10.0, 250.0) for w in (5.0, 300.0, 900.0) if t >= -w / (2 * 0.12)]
+
+
+@pytest.mark.parametrize(("torque_nm", "speed_rad_s"), INVERTIBLE)
 def test_torque_for_electrical_power_inverts_eq8(torque_nm, speed_rad_s):
     coeffs = (0.12, 0.01, 1.2e-5, 20.0)
-    if torque_nm < -speed_rad_s / (2 * coeffs[0]):
-        pytest.skip("beyond the torque of most regenerated power, eq. (8) has a second root")
     power_w = motor.electrical_power_w(torque_nm, speed_rad_s, *coeffs)
     assert motor.torque_for_electrical_power_nm(power_w, speed_rad_s, *coeffs) == pytest.approx(torque_nm, abs=1e-9)
 
