@@ -164,7 +164,8 @@ def _fwd_bwd_pct(document: dict) -> float | None:
     return (fwd / back - 1.0) * 100.0 if back else None
 
 
-def _summary_markdown(documents: list[dict], figures: list[str] = ()) -> str:
+def summary_table(documents: list[dict]) -> str:
+    """The batch's one table (markdown): a row per run and method."""
     headers = ["vehicle", "cycle", "method", *(title for _, title, _ in TABLE_COLUMNS), "fwd-bwd net %", "valid"]
     rows = []
     for d in documents:
@@ -181,7 +182,11 @@ def _summary_markdown(documents: list[dict], figures: list[str] = ()) -> str:
                     "yes" if d["valid"] else "no",
                 ]
             )
-    table = tabulate(rows, headers=headers, tablefmt="github", disable_numparse=True)
+    return tabulate(rows, headers=headers, tablefmt="github", disable_numparse=True)
+
+
+def _summary_markdown(documents: list[dict], figures: list[str] = ()) -> str:
+    table = summary_table(documents)
     invalid = [f"- `{d['folder']}`: {p}" for d in documents for p in d["problems"]]
     lines = [
         f"# evsim batch: {len(documents)} runs",

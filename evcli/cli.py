@@ -20,7 +20,7 @@ from rich.console import Console
 from tabulate import tabulate
 
 from evcli import __version__, units
-from evcli.batch import DEFAULT_CYCLES, batch_files, plan_batch, run_batch
+from evcli.batch import DEFAULT_CYCLES, batch_files, plan_batch, run_batch, summary_table
 from evcli.cycles import ALIASES, bundled_cycle_names, resolve_cycle
 from evcli.diff import diff_json, diff_markdown, diff_results, load_results
 from evcli.errors import ConfigError, EvsimError
@@ -199,7 +199,7 @@ def batch(
     if replaced[0] and not quiet:
         typer.echo(f"evsim: replaced the earlier results in {out}", err=True)
     if not quiet:
-        typer.echo((out / "summary.md").read_text().split("\n\n", 2)[2].split("\n\n")[0])
+        typer.echo(summary_table(documents))
         typer.echo(f"wrote {out}/ ({len(documents)} runs, summary.md, summary.csv, batch.json)")
     invalid = [d for d in documents if not d["valid"]]
     for d in invalid:
