@@ -30,7 +30,15 @@ from evcli.report import run_folder_files
 from evcli.resources import bundled_dir
 from evcli.runner import run_vehicle
 from evcli.spec import flatten_spec, load_spec
-from evcli.sweep import SweepError, chunk_count, make_plan, plan_from_file, run_sweep
+from evcli.sweep import (
+    SweepError,
+    chunk_count,
+    make_plan,
+    plan_from_file,
+    run_sweep,
+    trace_size_estimate_mb,
+    variant_count,
+)
 
 app = typer.Typer(
     help="evsim: energy use of a battery-electric vehicle over a drive cycle, simulated backward "
@@ -267,7 +275,11 @@ def sweep(
             plan = make_plan(target, config_path, cycle, vary or [], methods, samples, seed)
         target_out = out or Path("outputs") / f"{Path(plan.config_label).stem}-{plan.cycle.name}-sweep"
         if traces and not quiet:
-            typer.echo("evsim: --traces writes one CSV per variant and method; this can be very large", err=True)
+            size_mb = trace_size_estimate_mb(plan, variant_count(plan))
+            typer.echo(
+                f"evsim: warning: --traces writes one CSV per variant and method, about {size_mb:,.1f} MB here",
+                err=True,
+            )
         with (
             staged_folder(target_out, force) as (staging, replaced),
             _progress_bar(chunk_count(plan), quiet) as advance,

@@ -295,10 +295,16 @@ def run_sweep(
     return {"files": files, "count": count, "valid": int(valid.sum()), "problems": problems}
 
 
+def variant_count(plan: SweepPlan) -> int:
+    """How many variants a sweep has (valid or not)."""
+    if plan.samples is not None:
+        return plan.samples
+    return int(np.prod([len(v.values) for v in plan.varies]))
+
+
 def chunk_count(plan: SweepPlan) -> int:
-    """How many engine calls a sweep makes (for the progress bar)."""
-    count = len(next(iter(variant_table(plan.varies, plan.samples, plan.seed).values())))
-    return sum(-(-count // CHUNK_VEHICLES[m]) for m in plan.methods)
+    """How many engine calls a sweep makes at most (for the progress bar)."""
+    return sum(-(-variant_count(plan) // CHUNK_VEHICLES[m]) for m in plan.methods)
 
 
 def _scatter(count: int, index: np.ndarray, values: np.ndarray) -> np.ndarray:
@@ -432,12 +438,12 @@ def _sweep_markdown(plan, table, valid, problems, results, figures=()) -> str:
     return "\n".join(lines)
 
 
-def trace_size_estimate_mb(plan: SweepPlan, valid_count: int) -> float:
+def trace_size_estimate_mb(plan: SweepPlan, variants: int) -> float:
     """Rough size of --traces output  [MB]: rows x 33 columns x ~11 bytes per value."""
     rows = 0
     for method in plan.methods:
         rows += cycle_grid(method, plan.cycle, plan.spec.simulation.time_step_s).steps + 1
-    return rows * 33 * 11 * valid_count / 1e6
+    return rows * 33 * 11 * variants / 1e6
 
 
 def plan_from_file(path: Path, resolve_config, methods_default) -> SweepPlan:

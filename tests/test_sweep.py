@@ -141,3 +141,20 @@ def test_bad_vary_is_one_line_exit_2(tmp_path, vary, expected):
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and all(fragment in lines[0] for fragment in expected), lines
     assert not out.exists()
+
+
+def test_traces_are_written_only_when_asked_and_with_a_size_warning(tmp_path):
+    args = ["sweep", FOCUS_YAML, "--cycle", "ece15", "--method", "backward", "--vary", "body.mass_kg=1500,1700"]
+    assert invoke(*args, "--out", tmp_path / "plain").exit_code == 0
+    assert not (tmp_path / "plain" / "traces").exists()
+    result = invoke(*args, "--out", tmp_path / "traced", "--traces")
+    assert result.exit_code == 0 and "warning: --traces writes one CSV per variant" in result.stderr
+    traces = sorted(p.name for p in (tmp_path / "traced" / "traces").iterdir())
+    assert traces == ["backward-0.csv", "backward-1.csv"]
+    # the trace of variant 1 is the trace evsim run writes for that vehicle
+    config = tmp_path / "v1.yaml"
+    config.write_text(FOCUS_YAML.read_text().replace("mass_kg: 1700 ", "mass_kg: 1700.0 "))
+    assert invoke("run", config, "--cycle", "ece15", "--method", "backward", "--out", tmp_path / "run").exit_code == 0
+    assert (tmp_path / "traced" / "traces" / "backward-1.csv").read_bytes() == (
+        tmp_path / "run" / "backward.csv"
+    ).read_bytes()
