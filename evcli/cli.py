@@ -15,7 +15,6 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
-import yaml
 from rich.console import Console
 from tabulate import tabulate
 
@@ -29,10 +28,11 @@ from evcli.plots import drawing_pool
 from evcli.report import run_folder_files
 from evcli.resources import bundled_dir
 from evcli.runner import run_vehicle
-from evcli.spec import flatten_spec, load_spec
+from evcli.spec import flatten_spec, load_spec, read_yaml, spec_from_mapping
 from evcli.sweep import (
     SweepError,
     chunk_count,
+    is_sweep,
     make_plan,
     plan_from_file,
     run_sweep,
@@ -265,14 +265,15 @@ def sweep(
     """
     methods = ("backward", "forward") if method is Method.both else (method.value,)
     try:
-        target_path = Path(target)
-        if target_path.suffix in (".yaml", ".yml") and target_path.is_file() and _is_sweep_file(target_path):
-            plan = plan_from_file(target_path, resolve_config_path, method.value)
+        config_path = resolve_config_path(target)
+        data = read_yaml(config_path)  # read once: a sweep file or a vehicle config
+        if is_sweep(data):
+            plan = plan_from_file(config_path, data, resolve_config_path, method.value)
         else:
             if cycle is None:
                 raise SweepError("--cycle is required (or give a sweep YAML file)")
-            config_path = resolve_config_path(target)
-            plan = make_plan(target, config_path, cycle, vary or [], methods, samples, seed)
+            spec = spec_from_mapping(data, str(config_path))
+            plan = make_plan(target, spec, cycle, vary or [], methods, samples, seed)
         target_out = out or Path("outputs") / f"{Path(plan.config_label).stem}-{plan.cycle.name}-sweep"
         if traces and not quiet:
             size_mb = trace_size_estimate_mb(plan, variant_count(plan))
@@ -296,14 +297,6 @@ def sweep(
         typer.echo(f"evsim: ... and {len(done['problems']) - 10} more invalid variants (see sweep.md)", err=True)
     if not quiet:
         typer.echo(f"{done['valid']} of {done['count']} variants simulated; wrote {target_out}/ (sweep.csv, sweep.md)")
-
-
-def _is_sweep_file(path: Path) -> bool:
-    try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except (OSError, yaml.YAMLError):
-        return False
-    return isinstance(data, dict) and "vary" in data
 
 
 class DiffFormat(StrEnum):

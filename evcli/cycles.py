@@ -285,11 +285,20 @@ def _check_header(path: Path, line: int, columns: list[str]) -> None:
         raise CycleError(f"{path}: row {line}: duplicate column '{sorted(duplicates)[0]}'")
 
 
+def finite_number(text: str) -> float:
+    """A finite float from text; ValueError says why not ("is not a number", "is not a finite number")."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise ValueError("is not a number") from None
+    if not np.isfinite(value):
+        raise ValueError("is not a finite number")
+    return value
+
+
 def _parse_number(path: Path, line: int, column: str, cell: str) -> float:
     try:
-        value = float(cell)
-    except ValueError:
-        raise CycleError(f"{path}: row {line}: {column}: expected a number (got {cell.strip()!r})") from None
-    if not np.isfinite(value):
-        raise CycleError(f"{path}: row {line}: {column}: expected a finite number (got {cell.strip()!r})")
-    return value
+        return finite_number(cell)
+    except ValueError as exc:
+        expected = "a finite number" if "finite" in str(exc) else "a number"
+        raise CycleError(f"{path}: row {line}: {column}: expected {expected} (got {cell.strip()!r})") from None

@@ -14,7 +14,6 @@ import os
 import sys
 from concurrent.futures import ProcessPoolExecutor
 from multiprocessing import get_context
-from pathlib import Path
 
 import numpy as np
 
@@ -293,8 +292,3 @@ def sweep_figures(table: dict[str, np.ndarray], valid: np.ndarray, results: dict
         bottom.legend(loc="best", fontsize=8)
         figures[f"sweep_{path.replace('.', '_')}.png"] = _png(fig)
     return figures
-
-
-def write_pngs(folder: Path, figures: dict[str, bytes]) -> None:
-    for name, data in figures.items():
-        (folder / name).write_bytes(data)

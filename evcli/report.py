@@ -51,15 +51,18 @@ LEDGER_ROWS = [
     ("aux_energy_kwh", "+ auxiliaries"),
 ]
 
-# Paper Table 2 (UDDS): label, paper value as printed, our summary key
-PAPER_TABLE_2 = [
-    ("Distance", "11.99 km", "distance_km"),
-    ("SOC at the end of the cycle", "74.3 %", "final_soc_pct"),
-    ("Energy consumed", "2209 kWh (sic)", "net_battery_energy_kwh"),
-    ("Power loss in the electric motor", "0.429 kWh", "motor_loss_kwh"),
-    ("Transmission power loss", "0.221 kWh", "transmission_loss_kwh"),
-    ("Battery power loss", "0.0324 kWh", "battery_loss_kwh"),
-]
+PAPER_CAPACITY_KWH = 23.0  # paper Table 1: E
+
+PAPER_INITIAL_SOC_PCT = 80.7  # paper Table 1: SOC initial
+# Paper Table 2 (UDDS): our summary key -> (label, the paper's value, its unit as printed)
+PAPER_TABLE_2 = {
+    "distance_km": ("Distance", 11.99, "km"),
+    "final_soc_pct": ("SOC at the end of the cycle", 74.3, "%"),
+    "net_battery_energy_kwh": ("Energy consumed", 2209.0, "kWh (sic)"),
+    "motor_loss_kwh": ("Power loss in the electric motor", 0.429, "kWh"),
+    "transmission_loss_kwh": ("Transmission power loss", 0.221, "kWh"),
+    "battery_loss_kwh": ("Battery power loss", 0.0324, "kWh"),
+}
 
 
 def _fmt(value: float, decimals: int) -> str:
@@ -321,16 +324,20 @@ def _paper_section(outcome: RunOutcome, methods: list[str]) -> list[str]:
     ref = s.get("forward", s[methods[0]])
     spec = outcome.spec
     throughput_kwh = ref["motor_mech_out_kwh"] + ref["motor_mech_in_kwh"]
+    paper = {key: value for key, (_, value, _) in PAPER_TABLE_2.items()}
+    paper_drop_pct = PAPER_INITIAL_SOC_PCT - paper["final_soc_pct"]
+    paper_net_kwh = paper_drop_pct / 100 * PAPER_CAPACITY_KWH
     reasons = {
         "distance_km": "Same UDDS schedule (11.990 km); the forward driver tracks it closely.",
         "final_soc_pct": (
-            f"Paper: 6.4 points = {0.064 * 23:.3f} kWh of 23 kWh. Ours: {ref['soc_drop_pct']:.2f} points. The paper "
+            f"Paper: {paper_drop_pct:.1f} points = {paper_net_kwh:.3f} kWh of {PAPER_CAPACITY_KWH:g} kWh. "
+            f"Ours: {ref['soc_drop_pct']:.2f} points. The paper "
             "does not give the transmission and inverter efficiency, the aux load or regen limits; ours are the "
             "commented assumptions of configs/focus.yaml, none tuned to this figure."
         ),
         "net_battery_energy_kwh": (
-            "2209 kWh cannot come from a 23 kWh battery (model-notes.md); the paper's own SOC drop gives 1.472 kWh. "
-            "We show our net battery energy."
+            f"{paper['net_battery_energy_kwh']:g} kWh cannot come from a {PAPER_CAPACITY_KWH:g} kWh battery "
+            f"(model-notes.md); the paper's own SOC drop gives {paper_net_kwh:.3f} kWh. We show our net battery energy."
         ),
         "motor_loss_kwh": (
             f"Eq. (7) with Table 1's k_c, k_i, k_w and C = {spec.motor.constant_loss_w:g} W gives this; "
@@ -339,19 +346,19 @@ def _paper_section(outcome: RunOutcome, methods: list[str]) -> list[str]:
             "(an efficiency map, per its section 2.2.4) or a constant loss C it does not state."
         ),
         "transmission_loss_kwh": (
-            f"We assume eta_g = {spec.transmission.efficiency_pct:g} % (not in the paper). The paper's 0.221 kWh over "
-            f"the {throughput_kwh:.2f} kWh that pass our gearbox (both ways) would mean eta_g of about "
-            f"{(1 - 0.221 / throughput_kwh) * 100:.0f} %."
+            f"We assume eta_g = {spec.transmission.efficiency_pct:g} % (not in the paper). The paper's "
+            f"{paper['transmission_loss_kwh']:g} kWh over the {throughput_kwh:.2f} kWh that pass our gearbox (both "
+            f"ways) would mean eta_g of about {(1 - paper['transmission_loss_kwh'] / throughput_kwh) * 100:.0f} %."
         ),
         "battery_loss_kwh": (
             "Same R_int = 0.1 ohm and V_oc = 350 V as the paper; ours is "
-            f"{(ref['battery_loss_kwh'] / 0.0324 - 1) * 100:+.0f} "
+            f"{(ref['battery_loss_kwh'] / paper['battery_loss_kwh'] - 1) * 100:+.0f} "
             "% of the paper's, as the currents are alike."
         ),
     }
     rows = []
-    for label, paper, key in PAPER_TABLE_2:
-        rows.append([label, paper, *(_fmt(s[m][key], 4) for m in methods), reasons[key]])
+    for key, (label, value, unit) in PAPER_TABLE_2.items():
+        rows.append([label, f"{value:g} {unit}", *(_fmt(s[m][key], 4) for m in methods), reasons[key]])
     return [
         "## Against the paper's Table 2 (UDDS)",
         "",

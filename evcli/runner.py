@@ -97,14 +97,13 @@ def validity_problems(outcome: RunOutcome) -> list[str]:
 
 def episodes(mask: np.ndarray, time_s: np.ndarray, magnitude: np.ndarray, most: int = 5) -> list[Episode]:
     """The ``most`` worst stretches where ``mask`` (per row) is True, worst first."""
-    found, start = [], None
-    for i, flag in enumerate(np.append(mask, False)):
-        if flag and start is None:
-            start = i
-        elif not flag and start is not None:
-            found.append(Episode(float(time_s[start]), float(time_s[i - 1]), float(np.max(magnitude[start:i]))))
-            start = None
-    return sorted(found, key=lambda e: -e.worst)[:most]
+    edges = np.diff(np.concatenate(([0], np.asarray(mask, dtype=np.int8), [0])))
+    starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)  # each stretch is [start, end)
+    if starts.size == 0:
+        return []
+    worst = np.array([magnitude[s:e].max() for s, e in zip(starts, ends, strict=True)])  # one per stretch
+    order = np.argsort(-worst, kind="stable")[:most]
+    return [Episode(float(time_s[starts[i]]), float(time_s[ends[i] - 1]), float(worst[i])) for i in order]
 
 
 def limit_episodes(outcome: RunOutcome, method: str) -> list[Episode]:

@@ -233,7 +233,7 @@ def spec_from_mapping(data: Any, source: str) -> VehicleSpec:
         raise ConfigError(first + more) from None
 
 
-MAX_CONFIG_BYTES = 1_000_000  # a vehicle spec is a few kB; anything this large is not one
+MAX_CONFIG_BYTES = 1_000_000  # a vehicle spec or a sweep is a few kB; anything this large is neither
 MAX_YAML_ALIASES = 100  # anchors and aliases are allowed, an alias bomb is not
 
 
@@ -268,23 +268,29 @@ _UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG,
 
 def load_spec(path: Path | str) -> VehicleSpec:
     """Read and validate a vehicle config YAML; every problem is a one-line ``ConfigError``."""
+    return spec_from_mapping(read_yaml(path), str(Path(path)))
+
+
+def read_yaml(path: Path | str) -> Any:
+    """Parse a YAML file evsim reads (a config or a sweep) with the guarded safe loader: size limit,
+    no object-constructing tags, duplicate keys and alias bombs refused; errors are one line."""
     path = Path(path)
     try:
         if path.stat().st_size > MAX_CONFIG_BYTES:
             raise ConfigError(
-                f"{path}: {path.stat().st_size} bytes; a vehicle config is at most {MAX_CONFIG_BYTES} bytes"
+                f"{path}: {path.stat().st_size} bytes; evsim reads YAML of at most {MAX_CONFIG_BYTES} bytes"
             )
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise ConfigError(f"{path}: config file not found") from None
     except IsADirectoryError:
-        raise ConfigError(f"{path}: is a folder, expected a config YAML file") from None
+        raise ConfigError(f"{path}: is a folder, expected a YAML file") from None
     except UnicodeDecodeError as exc:
-        raise ConfigError(f"{path}: not UTF-8 text (byte {exc.start}); expected a YAML config") from None
+        raise ConfigError(f"{path}: not UTF-8 text (byte {exc.start}); expected a YAML file") from None
     except OSError as exc:
-        raise ConfigError(f"{path}: cannot read config ({exc.strerror or exc})") from None
+        raise ConfigError(f"{path}: cannot read ({exc.strerror or exc})") from None
     try:
-        data = yaml.load(text, Loader=_UniqueKeyLoader)  # a SafeLoader subclass: no tag constructs an object
+        return yaml.load(text, Loader=_UniqueKeyLoader)  # a SafeLoader subclass: no tag constructs an object
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark else ""
@@ -296,7 +302,6 @@ def load_spec(path: Path | str) -> VehicleSpec:
         raise ConfigError(f"{path}: {where}{kind}: {exc.problem or exc.context}") from None
     except yaml.YAMLError as exc:  # e.g. a reader error (a control character): one line all the same
         raise ConfigError(f"{path}: YAML error: {' '.join(str(exc).split())}") from None
-    return spec_from_mapping(data, str(path))
 
 
 def flatten_spec(spec: VehicleSpec) -> dict[str, Any]:

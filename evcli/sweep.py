@@ -21,15 +21,14 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import yaml
 from pydantic import BaseModel, ValidationError
 from tabulate import tabulate
 
 from evcli import __version__
-from evcli.cycles import DriveCycle, resolve_cycle
+from evcli.cycles import DriveCycle, finite_number, resolve_cycle
 from evcli.engine.params import params_from_columns, spec_columns
 from evcli.engine.run import cycle_grid, simulate
-from evcli.errors import ConfigError, EvsimError
+from evcli.errors import EvsimError
 from evcli.report import trace_csv
 from evcli.spec import VehicleSpec, _format_error, flatten_spec, load_spec
 
@@ -81,18 +80,11 @@ class SweepPlan:
     seed: int
 
 
-def _numeric_paths(spec: VehicleSpec) -> dict[str, np.ndarray]:
-    return spec_columns([spec])
-
-
 def _number(text: str, where: str) -> float:
     try:
-        value = float(text)
-    except ValueError:
-        raise SweepError(f"{where}: '{text.strip()}' is not a number") from None
-    if not np.isfinite(value):
-        raise SweepError(f"{where}: '{text.strip()}' is not a finite number")
-    return value
+        return finite_number(text)
+    except ValueError as exc:
+        raise SweepError(f"{where}: '{text.strip()}' {exc}") from None
 
 
 def parse_vary(text: str, spec: VehicleSpec) -> Vary:
@@ -102,7 +94,7 @@ def parse_vary(text: str, spec: VehicleSpec) -> Vary:
     path = path.strip()
     if not sep or not values_text.strip():
         raise SweepError(f"{where}: expected PATH=start:stop:count or PATH=a,b,c")
-    columns = _numeric_paths(spec)
+    columns = spec_columns([spec])
     if path not in columns:
         known = list(flatten_spec(spec))
         if path in known:
@@ -195,16 +187,15 @@ def validate_variants(spec: VehicleSpec, table: dict[str, np.ndarray]) -> tuple[
     return valid, sorted(problems.items())
 
 
-def load_sweep_file(path: Path) -> dict:
+def is_sweep(data) -> bool:
+    """True if parsed YAML is a sweep (it has ``vary``) rather than a vehicle config."""
+    return isinstance(data, dict) and "vary" in data
+
+
+def check_sweep_file(path: Path, data) -> dict:
     """A sweep written as YAML: config, cycle, vary (path: spec), optional method, samples, seed."""
-    try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise SweepError(f"{path}: cannot read ({exc.strerror or exc})") from None
-    except yaml.YAMLError as exc:
-        raise SweepError(f"{path}: YAML error: {exc}") from None
     allowed = {"config", "cycle", "vary", "method", "samples", "seed"}
-    if not isinstance(data, dict) or "vary" not in data:
+    if not is_sweep(data):
         raise SweepError(f"{path}: a sweep file is a mapping with config, cycle and vary")
     unknown = sorted(set(data) - allowed)
     if unknown:
@@ -223,9 +214,8 @@ def load_sweep_file(path: Path) -> dict:
 
 
 def make_plan(
-    config_label: str, config_path: Path, cycle_name: str, vary_texts: list[str], methods, samples, seed
+    config_label: str, spec: VehicleSpec, cycle_name: str, vary_texts: list[str], methods, samples, seed
 ) -> SweepPlan:
-    spec = load_spec(config_path)
     cycle = resolve_cycle(cycle_name)
     if not vary_texts:
         raise SweepError("give at least one --vary PATH=SPEC")
@@ -446,8 +436,9 @@ def trace_size_estimate_mb(plan: SweepPlan, variants: int) -> float:
     return rows * 33 * 11 * variants / 1e6
 
 
-def plan_from_file(path: Path, resolve_config, methods_default) -> SweepPlan:
-    data = load_sweep_file(path)
+def plan_from_file(path: Path, data, resolve_config, methods_default) -> SweepPlan:
+    """The plan of a sweep file whose YAML ``data`` has been read already."""
+    data = check_sweep_file(path, data)
     method = data.get("method", methods_default)
     methods = ("backward", "forward") if method == "both" else (method,)
     if any(m not in ("backward", "forward") for m in methods):
@@ -455,6 +446,6 @@ def plan_from_file(path: Path, resolve_config, methods_default) -> SweepPlan:
     samples = data.get("samples")
     seed = data.get("seed", 0)
     if samples is not None and not isinstance(samples, int):
-        raise ConfigError(f"{path}: samples: expected a whole number (got {samples!r})")
-    config_path = resolve_config(data["config"])
-    return make_plan(data["config"], config_path, data["cycle"], data["vary"], methods, samples, seed)
+        raise SweepError(f"{path}: samples: expected a whole number (got {samples!r})")
+    spec = load_spec(resolve_config(data["config"]))
+    return make_plan(data["config"], spec, data["cycle"], data["vary"], methods, samples, seed)

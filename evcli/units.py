@@ -4,6 +4,8 @@ Inside the engine everything is SI; human units (km/h, kWh, %, rpm, mph) appear 
 edges: config fields, CSV columns and the report.
 """
 
+import math
+
 GRAVITY_MPS2 = 9.80665  # standard gravity (ISO 80000-3)
 
 KMH_PER_MPS = 3.6
@@ -15,7 +17,7 @@ W_PER_KW = 1000.0
 J_PER_WH = 3600.0
 J_PER_KWH = 3.6e6
 PCT_PER_FRAC = 100.0
-RPM_PER_RAD_S = 60.0 / (2.0 * 3.141592653589793)
+RPM_PER_RAD_S = 60.0 / (2.0 * math.pi)
 
 
 def kmh_to_mps(speed_kmh):
@@ -36,8 +38,3 @@ def pct_to_frac(value_pct):
 def j_to_kwh(energy_j):
     """J -> kWh."""
     return energy_j / J_PER_KWH
-
-
-def j_to_wh(energy_j):
-    """J -> Wh."""
-    return energy_j / J_PER_WH

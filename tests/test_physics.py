@@ -97,7 +97,9 @@ def test_regen_fade_and_efficiency_eq3_eq4():
     fade = brakes.regen_fade_factor(np.array([0.0, 1.0, 2.5, 5.0, 9.0]), 1.0, 4.0)
     assert fade == pytest.approx([0.0, 0.0, 0.5, 1.0, 1.0])
     wheel_power_w = np.array([1000.0, -500.0, -1500.0, 0.0])
-    available_j = brakes.available_braking_energy_j(wheel_power_w, 2.0)
+    available_w = brakes.available_braking_power_w(wheel_power_w)
+    assert available_w == pytest.approx([0.0, 500.0, 1500.0, 0.0])
+    available_j = float(available_w.sum()) * 2.0  # eq. (4) at dt = 2 s
     assert available_j == pytest.approx(4000.0)
-    assert brakes.regen_efficiency(3000.0, available_j) == pytest.approx(0.75)
-    assert brakes.regen_efficiency(0.0, 0.0) == 0.0
+    assert brakes.regen_efficiency(3000.0, available_j) == pytest.approx(0.75)  # eq. (3)
+    assert brakes.regen_efficiency([0.0, 1.0], [0.0, 4.0]) == pytest.approx([0.0, 0.25])

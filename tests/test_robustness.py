@@ -31,15 +31,31 @@ FUZZ = settings(max_examples=FUZZ_EXAMPLES, deadline=None, suppress_health_check
 # ---------------------------------------------------------------- fuzzing the loaders
 
 
+def _spec_or_own_error(load, source: str) -> None:
+    """``load()`` gives a valid spec, or evsim's own one-line error naming ``source``."""
+    try:
+        assert isinstance(load(), VehicleSpec)
+    except EvsimError as exc:
+        message = str(exc)
+        assert message.startswith(f"{source}: ") and "\n" not in message and len(message) < 2000
+
+
+def _cycle_or_own_error(path) -> None:
+    """The cycle loader gives a sound cycle, or evsim's own one-line error naming the file."""
+    try:
+        cycle = load_cycle_csv(path)
+        assert np.all(np.isfinite(cycle.speed_mps)) and np.all(cycle.speed_mps >= 0)
+        assert np.all(np.diff(cycle.time_s) > 0) and np.all(np.isfinite(cycle.grade_frac))
+    except EvsimError as exc:
+        assert str(exc).startswith(f"{path}: ") and "\n" not in str(exc)
+
+
 @FUZZ
 @given(st.binary(max_size=2000))
 def test_config_loader_on_any_bytes(tmp_path, data):
     path = tmp_path / "fuzz.yaml"
     path.write_bytes(data)
-    try:
-        assert isinstance(load_spec(path), VehicleSpec)
-    except EvsimError as exc:
-        assert str(exc).startswith(str(path)) and "\n" not in str(exc)
+    _spec_or_own_error(lambda: load_spec(path), str(path))
 
 
 YAML_VALUES = st.recursive(
@@ -56,11 +72,7 @@ def test_config_validation_on_mutated_specs(focus, data):
     section = data.draw(st.sampled_from(sorted(k for k, v in spec.items() if isinstance(v, dict))))
     key = data.draw(st.sampled_from([*spec[section], "typo_key"]))
     spec[section][key] = data.draw(YAML_VALUES)
-    try:
-        assert isinstance(spec_from_mapping(spec, "fuzz.yaml"), VehicleSpec)
-    except EvsimError as exc:
-        message = str(exc)
-        assert message.startswith("fuzz.yaml: ") and "\n" not in message and len(message) < 2000
+    _spec_or_own_error(lambda: spec_from_mapping(spec, "fuzz.yaml"), "fuzz.yaml")
 
 
 @FUZZ
@@ -68,11 +80,7 @@ def test_config_validation_on_mutated_specs(focus, data):
 def test_cycle_loader_on_any_bytes(tmp_path, data):
     path = tmp_path / "fuzz.csv"
     path.write_bytes(data)
-    try:
-        cycle = load_cycle_csv(path)
-        assert np.all(np.isfinite(cycle.speed_mps)) and np.all(np.diff(cycle.time_s) > 0)
-    except EvsimError as exc:
-        assert str(exc).startswith(str(path)) and "\n" not in str(exc)
+    _cycle_or_own_error(path)
 
 
 CSV_CELLS = st.one_of(
@@ -93,11 +101,7 @@ def test_cycle_loader_on_csv_like_text(tmp_path, header, rows, newline, bom):
     text = newline.join([header, *(",".join(r) for r in rows)]) + newline
     path = tmp_path / "fuzz.csv"
     path.write_bytes((b"\xef\xbb\xbf" if bom else b"") + text.encode())
-    try:
-        cycle = load_cycle_csv(path)
-        assert np.all(np.isfinite(cycle.speed_mps)) and np.all(cycle.speed_mps >= 0)
-    except EvsimError as exc:
-        assert str(exc).startswith(str(path)) and "\n" not in str(exc)
+    _cycle_or_own_error(path)
 
 
 # ---------------------------------------------------------------- cycle CSVs

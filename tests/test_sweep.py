@@ -158,3 +158,11 @@ def test_traces_are_written_only_when_asked_and_with_a_size_warning(tmp_path):
     assert (tmp_path / "traced" / "traces" / "backward-1.csv").read_bytes() == (
         tmp_path / "run" / "backward.csv"
     ).read_bytes()
+
+
+def test_a_sweep_file_is_read_with_the_guarded_yaml_loader(tmp_path):
+    sweep_file = tmp_path / "dup.yaml"
+    sweep_file.write_text(f"config: {FOCUS_YAML}\ncycle: ece15\ncycle: udds\nvary:\n  body.mass_kg: [1500]\n")
+    result = invoke("sweep", sweep_file, "--out", tmp_path / "o")
+    assert result.exit_code == 2 and "duplicate key 'cycle'" in result.stderr
+    assert not (tmp_path / "o").exists()

@@ -70,17 +70,14 @@ def summarize(trace: Trace, vehicle: VehicleParams) -> dict[str, np.ndarray]:
         "regen_energy_kwh": energy_kwh(c["regen_power_w"]),
         "wheel_energy_kwh": energy_kwh(wheel_w),
         "wheel_traction_energy_kwh": energy_kwh(np.maximum(wheel_w, 0.0)),
-        "available_braking_energy_kwh": units.j_to_kwh(column_sum(np.maximum(-wheel_w, 0.0)) * dt_s),  # paper eq. (4)
+        "available_braking_energy_kwh": energy_kwh(brakes.available_braking_power_w(wheel_w)),  # paper eq. (4)
         **{name: energy_kwh(c[column]) for name, column in LOSS_COLUMNS.items()},
         "aux_energy_kwh": energy_kwh(c["aux_power_w"]),
         "motor_mech_out_kwh": energy_kwh(np.maximum(c["motor_mech_power_w"], 0.0)),
         "motor_mech_in_kwh": energy_kwh(np.maximum(-c["motor_mech_power_w"], 0.0)),
     }
-    out["regen_efficiency_pct"] = np.array(
-        [
-            brakes.regen_efficiency(r, a) * units.PCT_PER_FRAC
-            for r, a in zip(out["regen_energy_kwh"], out["available_braking_energy_kwh"], strict=True)
-        ]
+    out["regen_efficiency_pct"] = (
+        brakes.regen_efficiency(out["regen_energy_kwh"], out["available_braking_energy_kwh"]) * units.PCT_PER_FRAC
     )  # paper eq. (3)
     with np.errstate(divide="ignore", invalid="ignore"):
         per_km = np.where(distance_km > 0, net_kwh / distance_km, np.nan)

@@ -233,7 +233,7 @@ def evaluate_steps(method: str, grid: CycleGrid, steps: StepInputs, vehicle: Veh
                 "pedal_command_frac": pedal,
                 "accelerator_pos_frac": np.maximum(pedal, 0.0),
                 "brake_pos_frac": np.maximum(-pedal, 0.0),
-                "inertia_force_n": vehicle.equivalent_mass_kg * steps.acceleration_mps2,
+                "inertia_force_n": road_load.inertia_force_n(vehicle.equivalent_mass_kg, steps.acceleration_mps2),
             }
         )
         missing = set(TRACE_COLUMNS) - set(states) - set(per_step)

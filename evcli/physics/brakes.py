@@ -1,17 +1,13 @@
 """Brakes and regeneration, paper eqs. (2)-(4).
 
-A braking demand (negative wheel force) goes first to the motor as regeneration, within the
+Braking is handled as a force at the wheel (eq. 2, N_f / r_d, summed over the wheels). A braking
+demand (negative wheel force) goes first to the motor as regeneration, within the
 motor's torque envelope, its low-speed fade and the battery's charge acceptance; the friction
 brakes take the rest. Regen efficiency is eta_rb = E_recovered / E_available (eq. 3), with
 E_available the integral of the negative wheel power (eq. 4).
 """
 
 import numpy as np
-
-
-def friction_brake_force_n(brake_torque_nm, wheel_radius_m):
-    """Braking force of a brake torque, paper eq. (2): F = N_f / r_d  [N] (summed over wheels)."""
-    return brake_torque_nm / wheel_radius_m
 
 
 def regen_fade_factor(speed_mps, fade_zero_speed_mps, fade_full_speed_mps):
@@ -21,11 +17,14 @@ def regen_fade_factor(speed_mps, fade_zero_speed_mps, fade_full_speed_mps):
     return np.clip((speed_mps - fade_zero_speed_mps) / span_mps, 0.0, 1.0)
 
 
-def available_braking_energy_j(wheel_power_w, time_step_s):
-    """Energy available for recovery, paper eq. (4): integral of the negative wheel power  [J] (>= 0)."""
-    return float(np.sum(np.maximum(-wheel_power_w, 0.0)) * time_step_s)
+def available_braking_power_w(wheel_power_w):
+    """The power available for recovery, the integrand of paper eq. (4): the negative part of the
+    wheel power, as a value >= 0  [W]."""
+    return np.maximum(-wheel_power_w, 0.0)
 
 
-def regen_efficiency(recovered_energy_j, available_energy_j):
-    """Regenerative braking efficiency, paper eq. (3)  [-]; NaN-free: 0 when nothing is available."""
-    return recovered_energy_j / available_energy_j if available_energy_j > 0.0 else 0.0
+def regen_efficiency(recovered_energy, available_energy):
+    """Regenerative braking efficiency, paper eq. (3): recovered / available, in any one energy
+    unit  [-]; 0 where nothing is available (never NaN)."""
+    recovered, available = np.asarray(recovered_energy, dtype=float), np.asarray(available_energy, dtype=float)
+    return np.divide(recovered, available, out=np.zeros(np.broadcast(recovered, available).shape), where=available > 0)
