@@ -3,8 +3,10 @@
     python benchmarks/bench_sweep.py [--forward 10000] [--backward 100000]
 
 Each sweep runs as its own `evsim sweep` process (Focus on UDDS, varying mass x drag x battery
-capacity), timed whole, with its peak resident memory; and the same per-variant work through the
-single-run path (`evsim run`'s engine call, one vehicle at a time) for the throughput ratio.
+capacity), timed whole (start-up, kernels, sweep.csv / sweep.md / figures written), with its peak
+resident memory; and the same per-variant work through the single-run path (`evsim run`'s engine
+call, one vehicle at a time) for the throughput ratio. A first one-variant sweep compiles the
+numba kernels into their cache (timed and printed apart: a user pays it once per install).
 """
 
 from __future__ import annotations
@@ -88,6 +90,9 @@ def main() -> None:
     parser.add_argument("--backward", type=int, default=100_000)
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
+        for method in ("forward", "backward"):
+            wall, _ = sweep_process(method, 1, f"{tmp}/warm")
+            print(f"{method:8s} one-variant sweep (numba kernels compiled or loaded from cache): {wall:.2f} s")
         for method, count, single_runs in (("forward", args.forward, 5), ("backward", args.backward, 200)):
             wall, peak_mib = sweep_process(method, count, tmp)
             per_single = single_path_s(method, single_runs)

@@ -21,6 +21,7 @@ from evcli import units
 from evcli.drive_quality import epa_band_mps
 
 MAX_POINTS = 1500
+MAX_SWEEP_POINTS = 5000  # dots per sweep figure
 SIZE_IN = (9.0, 4.2)
 DPI = 110
 COLORS = {"backward": "#1f77b4", "forward": "#d62728", "target": "#444444"}
@@ -278,13 +279,19 @@ def batch_figure(documents: list[dict]) -> bytes:
 
 
 def sweep_figures(table: dict[str, np.ndarray], valid: np.ndarray, results: dict) -> dict[str, bytes]:
-    """Consumption and range against each varied parameter, one figure per parameter."""
+    """Consumption and range against each varied parameter, one figure per parameter. A large
+    sweep is drawn from a seeded random sample of MAX_SWEEP_POINTS valid variants (the same
+    variants in every figure): more dots add no information at this size and cost seconds."""
+    shown = np.flatnonzero(valid)
+    if len(shown) > MAX_SWEEP_POINTS:
+        shown = np.sort(np.random.default_rng(0).choice(shown, MAX_SWEEP_POINTS, replace=False))
+    note = "" if len(shown) == int(valid.sum()) else f" ({len(shown):,} of {int(valid.sum()):,} variants shown)"
     figures = {}
     for path, values in table.items():
-        fig, (top, bottom) = _figure(f"Consumption and range against {path}", rows=2, height_in=5.2)
+        fig, (top, bottom) = _figure(f"Consumption and range against {path}{note}", rows=2, height_in=5.2)
         for method, r in results.items():
             for ax, key in ((top, "consumption_kwh_per_100km"), (bottom, "range_km")):
-                ax.plot(values[valid], r[key][valid], ".", markersize=4, alpha=0.5, color=COLORS[method], label=method)
+                ax.plot(values[shown], r[key][shown], ".", markersize=4, alpha=0.5, color=COLORS[method], label=method)
         top.set_ylabel("consumption [kWh/100 km]")
         bottom.set_ylabel("range [km]")
         bottom.set_xlabel(path)

@@ -256,10 +256,15 @@ def run_sweep(
             for dt in steps:  # one loop per time step (a swept step runs as separate loops)
                 mine = columns["simulation.time_step_s"] == dt
                 sub = {k: v[mine] for k, v in columns.items()}
-                result = simulate(
-                    method, params_from_columns(sub), cycle_grid(method, plan.cycle, float(dt)), keep_traces
-                )
-                for key, values in result.summary.items():
+                vehicle, grid = params_from_columns(sub), cycle_grid(method, plan.cycle, float(dt))
+                if keep_traces:
+                    result = simulate(method, vehicle, grid)
+                    figures = result.summary
+                else:  # summaries only: the fused kernels, no trace held (numba imported only here)
+                    from evcli.engine.fused import fused_summary
+
+                    figures = fused_summary(method, vehicle, grid)
+                for key, values in figures.items():
                     summary.setdefault(key, np.full(len(index), np.nan))[mine] = values
                 if keep_traces:
                     for j, variant in enumerate(index[mine]):
@@ -328,14 +333,23 @@ def _sweep_csv(plan, table, valid, problems, results) -> str:
         [np.arange(len(valid)), valid.astype(int), *table.values(), *(results[m][k] for m, k in metric_names)]
     )
     body = io.StringIO()
-    np.savetxt(body, numbers, fmt=["%d", "%d", *["%.15g"] * (numbers.shape[1] - 2)], delimiter=",")
+    # 10 significant digits: rounding below 5e-11 relative (a sweep of 100,000 variants writes
+    # 5 million numbers, and each digit costs formatting time)
+    np.savetxt(body, numbers, fmt=["%d", "%d", *["%.10g"] * (numbers.shape[1] - 2)], delimiter=",")
+    lines = body.getvalue().replace(",nan", ",").splitlines()  # undefined: a blank cell
     reasons = dict(problems)
+    problem = io.StringIO()
+    writer = csv.writer(problem, lineterminator="")
     out = io.StringIO()
-    writer = csv.writer(out, lineterminator="\n")
-    writer.writerow(header)
-    for i, line in enumerate(body.getvalue().splitlines()):
-        cells = ["" if cell == "nan" else cell for cell in line.split(",")]
-        writer.writerow([*cells, reasons.get(i, "")])
+    csv.writer(out, lineterminator="\n").writerow(header)
+    for i, line in enumerate(lines):
+        if i in reasons:
+            problem.seek(0)
+            problem.truncate()
+            writer.writerow([reasons[i]])
+            out.write(f"{line},{problem.getvalue()}\n")
+        else:
+            out.write(f"{line},\n")
     return out.getvalue()
 
 

@@ -49,6 +49,14 @@ def constant_cycle(speed_mps: float, duration_s: float, grade_frac: float = 0.0,
     return DriveCycle(name, time_s, np.full_like(time_s, speed_mps), np.full_like(time_s, grade_frac))
 
 
+def hilly_cycle(time_step_s: float = 1.0) -> DriveCycle:
+    """Up and down a 6 % hill at a changing speed, stopping in the valley."""
+    time_s = np.arange(0.0, 601.0, time_step_s)
+    speed_mps = np.clip(14.0 * np.sin(np.pi * time_s / 300.0) ** 2 + 2.0 * np.sin(time_s / 17.0), 0.0, None)
+    grade_frac = 0.06 * np.sin(2.0 * np.pi * time_s / 400.0)
+    return DriveCycle("hilly", time_s, speed_mps, grade_frac)
+
+
 def run_one(spec: VehicleSpec, cycle: DriveCycle, method: str, keep_traces: bool = True):
     """(summary dict, trace columns or None) of one vehicle."""
     result = simulate(

@@ -7,7 +7,7 @@ import pytest
 from evcli.cycles import bundled_cycle_names, resolve_cycle
 from evcli.engine.params import vehicle_params
 from evcli.engine.run import cycle_grid, evaluation_chunk, simulate
-from tests.conftest import constant_cycle, run_one, variant
+from tests.conftest import constant_cycle, hilly_cycle, run_one, variant
 
 
 @pytest.fixture(scope="module")
@@ -162,3 +162,14 @@ def test_batch_results_are_bit_for_bit_those_of_single_runs(focus, method):
         single = _summaries([spec], cycle, method)
         for key, value in single.items():
             assert np.array_equal(batch[key][i::4], np.repeat(value, 3), equal_nan=True), (i, key)
+
+
+def test_a_hill_start_in_a_batch_is_that_of_a_single_run(focus):
+    """On a grade, a weak vehicle rolls back at a hill start while a strong one pulls away: the
+    strong one's distance (where its grade is read) is its own, as in a single run."""
+    specs = [focus, variant(focus, **{"motor.max_power_kw": 18.0, "motor.max_torque_nm": 90.0})]
+    batch = _summaries(specs, hilly_cycle(), "forward")
+    for i, spec in enumerate(specs):
+        single = _summaries([spec], hilly_cycle(), "forward")
+        for key, value in single.items():
+            assert np.array_equal(batch[key][i : i + 1], value, equal_nan=True), (i, key)

@@ -119,12 +119,10 @@ def forward_steps(vehicle: VehicleParams, grid: CycleGrid, latch_step=None) -> S
         a = (force_n - resist_n) * inv_mass
         v_next = v + a * dt_n
         if v_next[v_next.argmin()] < 0.0:  # stops within the step: the brakes hold it, no rolling back
-            if v[v.argmax()] == 0.0:  # all at rest already
-                step_m = zero
-            else:
-                stop_m = v * v / (2.0 * np.maximum(-a, 1e-12))
-                step_m = np.where(v_next < 0.0, stop_m, (v + v_next) * half_dt_n)
-                stops[k] = (v_next < 0.0, stop_m)
+            stopping = v_next < 0.0
+            stop_m = v * v / (2.0 * np.maximum(-a, 1e-12))  # zero for a vehicle already at rest
+            step_m = np.where(stopping, stop_m, (v + v_next) * half_dt_n)
+            stops[k] = (stopping, stop_m)
             v_next = np.maximum(v_next, zero)
         elif has_grade:
             step_m = (v + v_next) * half_dt_n

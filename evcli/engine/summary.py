@@ -136,9 +136,9 @@ def trace_totals(trace: Trace, vehicle: VehicleParams) -> dict[str, np.ndarray]:
             "first_shortfall_row": np.where(short.any(axis=0), np.argmax(short, axis=0) + 1, -1).astype(float),
             "depleted_row": depleted.astype(float),
             "depleted_distance_m": np.where(depleted >= 0, distance, 0.0),
-            "power_capped_steps": (
-                c["battery_power_w"] >= vehicle.max_discharge_power_w * (1.0 - POWER_LIMIT_BAND)
-            ).sum(axis=0).astype(float),
+            "power_capped_steps": (c["battery_power_w"] >= vehicle.max_discharge_power_w * (1.0 - POWER_LIMIT_BAND))
+            .sum(axis=0)
+            .astype(float),
         }
     )
     return totals

@@ -54,7 +54,12 @@ def traction_ac_budget_w(vehicle: VehicleParams):
 
 def battery_limits_traction(vehicle: VehicleParams, top_speed_mps: float) -> bool:
     """True if, for some vehicle and some speed up to ``top_speed_mps``, the motor at its envelope
-    would draw more than the battery may give (eq. 15 less the auxiliaries).
+    would draw more than the battery may give (eq. 15 less the auxiliaries)."""
+    return bool(np.any(battery_limits_traction_each(vehicle, top_speed_mps)))
+
+
+def battery_limits_traction_each(vehicle: VehicleParams, top_speed_mps: float) -> np.ndarray:
+    """Per vehicle, (N,) bool: whether the battery's limit binds somewhere up to ``top_speed_mps``.
 
     Exact, not sampled: along the envelope the electrical power (eq. 8) rises with speed while the
     torque is limited, and is convex in w where the power is (P_max + k_c P_max^2/w^2 + k_i w +
@@ -63,11 +68,11 @@ def battery_limits_traction(vehicle: VehicleParams, top_speed_mps: float) -> boo
     top_rad_s = transmission.motor_speed_rad_s(top_speed_mps, vehicle.gear_ratio, vehicle.wheel_radius_m)
     base_rad_s = np.minimum(vehicle.max_power_w / vehicle.max_torque_nm, top_rad_s)
     budget_w = traction_ac_budget_w(vehicle)
+    binds = np.zeros(vehicle.count, dtype=bool)
     for speed_rad_s in (base_rad_s, top_rad_s):
         torque_nm = motor.torque_limit_nm(speed_rad_s, vehicle.max_torque_nm, vehicle.max_power_w)
-        if np.any(motor.electrical_power_w(torque_nm, speed_rad_s, *vehicle.motor_loss_coeffs()) >= budget_w):
-            return True
-    return False
+        binds |= motor.electrical_power_w(torque_nm, speed_rad_s, *vehicle.motor_loss_coeffs()) >= budget_w
+    return binds
 
 
 def regen_torque_limit_nm(speed_mps, power_speed_mps, vehicle: VehicleParams, charge_limit_w, aux_w):
