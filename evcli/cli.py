@@ -133,10 +133,10 @@ def run(
         try:
             outcome = run_vehicle(spec, config, drive_cycle, methods)
             files = run_folder_files(outcome, plots=not no_plots, pool=pool)
+            replaced = write_folder(target, files, force=force)  # the traces while figures are drawn
         finally:
             if pool is not None:
                 pool.shutdown(cancel_futures=True)
-        replaced = write_folder(target, files, force=force)
     except EvsimError as exc:
         _fail(str(exc), exc.exit_code)
     if replaced and not quiet:

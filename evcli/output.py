@@ -14,6 +14,7 @@ import os
 import shutil
 import tempfile
 from collections.abc import Iterator
+from concurrent.futures import Future
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -42,9 +43,12 @@ def _umask() -> int:
 
 
 def write_files(folder: Path, files: dict) -> None:
-    """Write ``files`` into an existing folder, each flushed to disk. A value is text, bytes, or a
-    function that writes into the open text file (for contents too large to hold in memory)."""
+    """Write ``files`` into an existing folder, each flushed to disk. A value is text, bytes, a
+    function that writes into the open text file (for contents too large to hold in memory), or a
+    Future of text or bytes (drawn elsewhere meanwhile: files are written in order)."""
     for name, content in files.items():
+        if isinstance(content, Future):
+            content = content.result()
         if callable(content):
             with open(folder / name, "w", encoding="utf-8", newline="\n") as f:
                 content(f)

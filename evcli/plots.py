@@ -12,7 +12,7 @@ import io
 import multiprocessing
 import os
 import sys
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import Future, ProcessPoolExecutor
 from multiprocessing import get_context
 
 import numpy as np
@@ -37,12 +37,15 @@ RUN_FIGURES = {
 }
 
 
+TWO_PANEL_FIGURES = ("pedals.png", "speed_power.png")
+
+
 def _png(fig) -> bytes:
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
     FigureCanvasAgg(fig)
     buffer = io.BytesIO()
-    fig.savefig(buffer, format="png", dpi=DPI, metadata={"Software": None}, pil_kwargs={"compress_level": 3})
+    fig.savefig(buffer, format="png", dpi=DPI, metadata={"Software": None}, pil_kwargs={"compress_level": 1})
     return buffer.getvalue()
 
 
@@ -60,28 +63,59 @@ def _figure(title: str, rows: int = 1, height_in: float | None = None) -> tuple:
     fig.subplots_adjust(left=0.09, right=0.98, top=1 - 0.45 / height, bottom=0.5 / height + 0.03, hspace=0.12)
     axes = fig.subplots(rows, 1, sharex=True, squeeze=False)[:, 0].tolist()
     fig.suptitle(title, fontsize=12)
+    from matplotlib.ticker import MaxNLocator
+
     for ax in axes:
         ax.grid(True, alpha=0.3)
+        # at most ~6 ticks an axis: each tick is four artists to lay out and draw
+        ax.xaxis.set_major_locator(MaxNLocator(6))
+        ax.yaxis.set_major_locator(MaxNLocator(6))
     return fig, axes
 
 
-def run_figures(outcome, pool: ProcessPoolExecutor | None = None) -> dict[str, bytes]:
-    """The eight figures of a run (``RunOutcome``), name -> PNG bytes, drawn in ``pool`` if given
-    (see :func:`drawing_pool`); the bytes are the same either way."""
+def run_figures(outcome, pool: ProcessPoolExecutor | None = None) -> dict:
+    """The eight figures of a run (``RunOutcome``), name -> PNG bytes; with a ``pool`` (see
+    :func:`drawing_pool`), name -> Future of the bytes, drawn while the caller writes its other
+    files. The bytes are the same either way."""
     jobs = _run_jobs(outcome)
-    if pool is not None:
-        return dict(zip(jobs, pool.map(_draw, jobs.values()), strict=True))
-    return {name: _draw(job) for name, job in jobs.items()}
+    if pool is None:
+        return {name: _draw(job) for name, job in jobs.items()}
+    # the two-panel figures cost most: one to each process, the rest dealt alternately
+    order = sorted(jobs, key=lambda name: name not in TWO_PANEL_FIGURES)
+    drawn = pool.submit(_draw_on_two_cores, [jobs[name] for name in order])
+    return {name: _nth(drawn, order.index(name)) for name in jobs}
 
 
 def drawing_pool() -> ProcessPoolExecutor | None:
-    """Two forked processes that import matplotlib while the caller simulates, or None where that
-    cannot be done (one core, not Linux, inside a pool's worker). matplotlib holds the GIL while it
-    draws, so threads would not help."""
+    """A forked process that imports matplotlib while the caller simulates (on the other core), or
+    None where that cannot be done (one core, not Linux, inside a daemon process). When the jobs
+    come it forks a helper, matplotlib already loaded, and the two draw half each. matplotlib
+    holds the GIL while it draws, so threads would not help."""
     if not sys.platform.startswith("linux") or (os.cpu_count() or 1) < 2 or multiprocessing.current_process().daemon:
         return None
-    pool = ProcessPoolExecutor(max_workers=2, mp_context=get_context("fork"), initializer=_import_matplotlib)
+    pool = ProcessPoolExecutor(max_workers=1, mp_context=get_context("fork"), initializer=_import_matplotlib)
+    pool.submit(int)  # a pool forks its worker at its first job: now, so that it imports meanwhile
     return pool
+
+
+def _draw_on_two_cores(jobs: list[tuple]) -> list[bytes]:
+    """Draw ``jobs`` in this process and a forked helper (matplotlib already loaded), alternately;
+    PNG bytes in job order."""
+    with ProcessPoolExecutor(max_workers=1, mp_context=get_context("fork")) as helper:
+        theirs = [helper.submit(_draw, job) for job in jobs[1::2]]
+        mine = [_draw(job) for job in jobs[0::2]]
+        drawn = [None] * len(jobs)
+        drawn[0::2], drawn[1::2] = mine, [future.result() for future in theirs]
+    return drawn
+
+
+def _nth(drawn: Future, index: int) -> Future:
+    """A Future of item ``index`` of ``drawn``'s list."""
+    item: Future = Future()
+    drawn.add_done_callback(
+        lambda done: item.set_exception(done.exception()) if done.exception() else item.set_result(done.result()[index])
+    )
+    return item
 
 
 def _import_matplotlib() -> None:
