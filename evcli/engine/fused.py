@@ -30,7 +30,7 @@ from evcli.engine.forward import SPEED_HEADROOM_MPS, feedforward_pedal_frac
 from evcli.physics.motor import MIN_SPEED_FOR_POWER_LIMIT_RAD_S
 from evcli.physics.powertrain import ROUNDING_REL, battery_limits_traction_each
 from evcli.physics.vehicle import VehicleParams
-from evcli.units import GRAVITY_MPS2
+from evcli.units import GRAVITY_MPS2, KMH_PER_MPS
 
 # columns of the parameter matrix: VehicleParams' fields in order (compile-time constants)
 _COLUMN = {f.name: i for i, f in enumerate(fields(VehicleParams))}
@@ -75,9 +75,12 @@ T_SHORT_STEPS, T_SHORT_MAX, T_SHORT_FIRST = (
 )
 T_DEPLETED, T_DEPLETED_M, T_CAPPED = _TOTAL["depleted_row"], _TOTAL["depleted_distance_m"], _TOTAL["power_capped_steps"]
 
+# positions in the tuple that _step returns (compile-time constants)
+(F_TORQUE, F_MOTOR_N, F_FRICTION_N, F_SHORTFALL_N, F_WHEEL, F_MECH, F_MOTOR_LOSS, F_INV_LOSS) = range(8)
+(F_TRANS_LOSS, F_FRICTION_W, F_REGEN, F_AUX, F_TERMINAL, F_BATT_LOSS, F_CHEMICAL, F_CURRENT) = range(8, 16)
+
 SHORTFALL_TOLERANCE_N = summary.SHORTFALL_TOLERANCE_N
 CAP_SHARE = 1.0 - summary.POWER_LIMIT_BAND
-KMH_PER_MPS = 3.6
 MIN_SPEED = MIN_SPEED_FOR_POWER_LIMIT_RAD_S
 KERNEL = {"cache": True, "error_model": "numpy", "nogil": True}
 
@@ -177,38 +180,39 @@ def _charge_step(p, state, request_n, limit_v, mean_v, can, check_battery, dt_s)
     returns (the SOC at the step's end (eq. 17), the step's flows)."""
     cap_as = p[CAP_AH] * 3600.0
     flows = _step(p, request_n, limit_v, mean_v, can, p[MAX_CHG], check_battery)
-    state[0] += flows[15]
-    if flows[15] < 0.0:  # only a charging step can raise the SOC to a new refusal
+    state[0] += flows[F_CURRENT]
+    if flows[F_CURRENT] < 0.0:  # only a charging step can raise the SOC to a new refusal
         unconstrained_soc = p[SOC0] - state[0] * dt_s / cap_as
         refused = max(state[1], max(unconstrained_soc - p[SOC_MAX], 0.0))
         refused_step = refused - state[1]
         state[1] = refused
         if refused_step > 0.0:  # take only the charge that keeps the SOC at the ceiling
-            accepted_a = flows[15] + refused_step * p[CAP_AH] * 3600.0 / dt_s
+            accepted_a = flows[F_CURRENT] + refused_step * p[CAP_AH] * 3600.0 / dt_s
             accepted_w = -(p[VOC] * accepted_a - p[R_OHM] * (accepted_a * accepted_a))
             limit_w = min(max(accepted_w, 0.0), p[MAX_CHG])
             flows = _step(p, request_n, limit_v, mean_v, can, limit_w, check_battery)
-    state[2] += flows[15]
+    state[2] += flows[F_CURRENT]
     return p[SOC0] - state[2] * dt_s / cap_as, flows
 
 
 @njit(**KERNEL)
 def _add_step(totals, flows, p, aero_n, rolling_n, grade_n, step_m, k):
     """Add one step's powers, works and limits to a vehicle's totals."""
-    chemical, wheel, mech, terminal, shortfall = flows[14], flows[4], flows[5], flows[12], flows[3]
+    chemical, wheel, mech, terminal = flows[F_CHEMICAL], flows[F_WHEEL], flows[F_MECH], flows[F_TERMINAL]
+    shortfall = flows[F_SHORTFALL_N]
     totals[T_OUT] += max(chemical, 0.0)
     totals[T_IN] += max(-chemical, 0.0)
     totals[T_TERMINAL] += terminal
-    totals[T_REGEN] += flows[10]
+    totals[T_REGEN] += flows[F_REGEN]
     totals[T_WHEEL] += wheel
     totals[T_TRACTION] += max(wheel, 0.0)
     totals[T_AVAILABLE] += max(-wheel, 0.0)
-    totals[T_MOTOR_LOSS] += flows[6]
-    totals[T_INV_LOSS] += flows[7]
-    totals[T_TRANS_LOSS] += flows[8]
-    totals[T_BATT_LOSS] += flows[13]
-    totals[T_FRICTION] += flows[9]
-    totals[T_AUX] += flows[11]
+    totals[T_MOTOR_LOSS] += flows[F_MOTOR_LOSS]
+    totals[T_INV_LOSS] += flows[F_INV_LOSS]
+    totals[T_TRANS_LOSS] += flows[F_TRANS_LOSS]
+    totals[T_BATT_LOSS] += flows[F_BATT_LOSS]
+    totals[T_FRICTION] += flows[F_FRICTION_W]
+    totals[T_AUX] += flows[F_AUX]
     totals[T_MECH_OUT] += max(mech, 0.0)
     totals[T_MECH_IN] += max(-mech, 0.0)
     totals[T_AERO] += aero_n * step_m
