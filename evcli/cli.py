@@ -54,12 +54,21 @@ class Method(StrEnum):
     forward = "forward"
     backward = "backward"
 
+    @property
+    def engines(self) -> tuple[str, ...]:
+        """The engines this choice runs, in report order."""
+        return ("backward", "forward") if self is Method.both else (self.value,)
+
 
 MethodOption = Annotated[Method, typer.Option("--method", "-m", help="Which engines to run.")]
 ForceOption = Annotated[
     bool, typer.Option("--force", help="Replace an --out folder even if it does not hold evsim results.")
 ]
 NoPlotsOption = Annotated[bool, typer.Option("--no-plots", help="Write no figures (PNG) and embed none.")]
+
+
+def _note_replaced(folder: Path) -> None:
+    typer.echo(f"evsim: replaced the earlier results in {folder}", err=True)
 
 
 def _fail(message: str, code: int = 2) -> None:
@@ -127,7 +136,7 @@ def run(
         config_path = resolve_config_path(config)
         spec = load_spec(config_path)
         drive_cycle = resolve_cycle(cycle)
-        methods = ("backward", "forward") if method is Method.both else (method.value,)
+        methods = method.engines
         target = out if out is not None else Path("outputs") / f"{config_path.stem}-{drive_cycle.name}"
         pool = None if no_plots else drawing_pool()  # its processes import matplotlib meanwhile
         try:
@@ -140,7 +149,7 @@ def run(
     except EvsimError as exc:
         _fail(str(exc), exc.exit_code)
     if replaced and not quiet:
-        typer.echo(f"evsim: replaced the earlier results in {target}", err=True)
+        _note_replaced(target)
     for note in drive_cycle.notes:
         typer.echo(f"evsim: note: {note}", err=True)
     if not quiet:
@@ -195,7 +204,7 @@ def batch(
     engines together; cycles run in parallel processes. Exit 1 if some run is not a valid cycle
     result (unless --allow-invalid), 2 on bad input.
     """
-    methods = ("backward", "forward") if method is Method.both else (method.value,)
+    methods = method.engines
     names = [name.strip() for name in cycles.split(",") if name.strip()]
     try:
         plans = plan_batch(configs, names, resolve_config_path)
@@ -205,7 +214,7 @@ def batch(
     except EvsimError as exc:
         _fail(str(exc), exc.exit_code)
     if replaced[0] and not quiet:
-        typer.echo(f"evsim: replaced the earlier results in {out}", err=True)
+        _note_replaced(out)
     if not quiet:
         typer.echo(summary_table(documents))
         typer.echo(f"wrote {out}/ ({len(documents)} runs, summary.md, summary.csv, batch.json)")
@@ -263,7 +272,7 @@ def sweep(
     PATH is a numeric field by its dotted path, as 'evsim validate' prints it. Invalid variants are
     listed (index, values, reason) and not simulated; the others run. Exit 2 on bad input.
     """
-    methods = ("backward", "forward") if method is Method.both else (method.value,)
+    methods = method.engines
     try:
         config_path = resolve_config_path(target)
         data = read_yaml(config_path)  # read once: a sweep file or a vehicle config
@@ -290,7 +299,7 @@ def sweep(
     except EvsimError as exc:
         _fail(str(exc), exc.exit_code)
     if replaced[0] and not quiet:
-        typer.echo(f"evsim: replaced the earlier results in {target_out}", err=True)
+        _note_replaced(target_out)
     for index, reason in done["problems"][:10]:
         typer.echo(f"evsim: variant {index} is invalid and was not simulated: {reason}", err=True)
     if len(done["problems"]) > 10:

@@ -338,19 +338,18 @@ def _sweep_csv(plan, table, valid, problems, results) -> str:
     np.savetxt(body, numbers, fmt=["%d", "%d", *["%.10g"] * (numbers.shape[1] - 2)], delimiter=",")
     lines = body.getvalue().replace(",nan", ",").splitlines()  # undefined: a blank cell
     reasons = dict(problems)
-    problem = io.StringIO()
-    writer = csv.writer(problem, lineterminator="")
     out = io.StringIO()
     csv.writer(out, lineterminator="\n").writerow(header)
     for i, line in enumerate(lines):
-        if i in reasons:
-            problem.seek(0)
-            problem.truncate()
-            writer.writerow([reasons[i]])
-            out.write(f"{line},{problem.getvalue()}\n")
-        else:
-            out.write(f"{line},\n")
+        out.write(f"{line},{_csv_cell(reasons[i]) if i in reasons else ''}\n")
     return out.getvalue()
+
+
+def _csv_cell(text: str) -> str:
+    """``text`` as one CSV cell, quoted where it needs to be."""
+    cell = io.StringIO()
+    csv.writer(cell, lineterminator="").writerow([text])
+    return cell.getvalue()
 
 
 def _sensitivity(x: np.ndarray, y: np.ndarray) -> tuple[float, float]:

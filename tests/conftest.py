@@ -27,6 +27,13 @@ def invoke(*args):
     return runner.invoke(app, [a for a in argv if a != "--plots"])
 
 
+def focus_sweep(*varies: str, cycle: str = "ece15", method: str | None = "backward") -> list:
+    """`evsim sweep` arguments for the Focus over ``cycle``, one --vary per item of ``varies``
+    (``method`` None: both methods)."""
+    args = ["sweep", FOCUS_YAML, "--cycle", cycle, *(["--method", method] if method else [])]
+    return args + [x for vary in varies for x in ("--vary", vary)]
+
+
 @pytest.fixture(scope="session")
 def focus() -> VehicleSpec:
     return load_spec(FOCUS_YAML)

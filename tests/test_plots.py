@@ -5,7 +5,7 @@ from __future__ import annotations
 import struct
 
 from evcli.plots import RUN_FIGURES
-from tests.conftest import FOCUS_YAML, REPO, invoke
+from tests.conftest import FOCUS_YAML, REPO, focus_sweep, invoke
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
@@ -53,21 +53,8 @@ def test_batch_and_sweep_figures(tmp_path):
     _check_png(batch / "consumption.png")
     assert "](consumption.png)" in (batch / "summary.md").read_text()
     sweep = tmp_path / "sweep"
-    result = invoke(
-        "sweep",
-        FOCUS_YAML,
-        "--cycle",
-        "ece15",
-        "--method",
-        "backward",
-        "--vary",
-        "body.mass_kg=1400:2000:4",
-        "--vary",
-        "battery.capacity_kwh=18,23",
-        "--out",
-        sweep,
-        "--plots",
-    )
+    varies = ("body.mass_kg=1400:2000:4", "battery.capacity_kwh=18,23")
+    result = invoke(*focus_sweep(*varies), "--out", sweep, "--plots")
     assert result.exit_code == 0, result.output
     for name in ("sweep_body_mass_kg.png", "sweep_battery_capacity_kwh.png"):
         _check_png(sweep / name)

@@ -8,7 +8,7 @@ import json
 import numpy as np
 import pytest
 
-from tests.conftest import FOCUS_YAML, invoke
+from tests.conftest import FOCUS_YAML, focus_sweep, invoke
 
 
 def _rows(path):
@@ -18,19 +18,8 @@ def _rows(path):
 
 def test_sweep_variants_equal_their_own_runs(tmp_path):
     out = tmp_path / "sweep"
-    result = invoke(
-        "sweep",
-        FOCUS_YAML,
-        "--cycle",
-        "ece15",
-        "--vary",
-        "body.mass_kg=1500:1900:3",
-        "--vary",
-        "road_load.drag_coefficient=0.24,0.30",
-        "--out",
-        out,
-        "--quiet",
-    )
+    varies = ("body.mass_kg=1500:1900:3", "road_load.drag_coefficient=0.24,0.30")
+    result = invoke(*focus_sweep(*varies, method=None), "--out", out, "--quiet")
     assert result.exit_code == 0, result.output
     rows = _rows(out / "sweep.csv")
     assert len(rows) == 6 and all(r["valid"] == "1" for r in rows)
@@ -60,20 +49,7 @@ def test_sweep_variants_equal_their_own_runs(tmp_path):
 def test_invalid_variants_are_listed_and_the_rest_run(tmp_path):
     out = tmp_path / "sweep"
     # an SOC floor of 85 % lies above the Focus's initial 80.7 %: those variants are invalid
-    result = invoke(
-        "sweep",
-        FOCUS_YAML,
-        "--cycle",
-        "ece15",
-        "--method",
-        "backward",
-        "--vary",
-        "battery.soc_min_pct=10,20,85",
-        "--vary",
-        "body.mass_kg=1600,1800",
-        "--out",
-        out,
-    )
+    result = invoke(*focus_sweep("battery.soc_min_pct=10,20,85", "body.mass_kg=1600,1800"), "--out", out)
     assert result.exit_code == 0, result.output
     assert "variant 4 is invalid" in result.stderr and "initial_soc_pct" in result.stderr
     rows = _rows(out / "sweep.csv")
@@ -85,23 +61,8 @@ def test_invalid_variants_are_listed_and_the_rest_run(tmp_path):
 
 
 def test_latin_hypercube_samples_one_per_stratum_and_repeat_with_the_seed(tmp_path):
-    args = [
-        "sweep",
-        FOCUS_YAML,
-        "--cycle",
-        "ece15",
-        "--method",
-        "backward",
-        "--samples",
-        "20",
-        "--seed",
-        "3",
-        "--vary",
-        "body.mass_kg=1400:2000:2",
-        "--vary",
-        "road_load.drag_coefficient=0.2:0.3:2",
-        "--quiet",
-    ]
+    varies = ("body.mass_kg=1400:2000:2", "road_load.drag_coefficient=0.2:0.3:2")
+    args = [*focus_sweep(*varies), "--samples", "20", "--seed", "3", "--quiet"]
     assert invoke(*args, "--out", tmp_path / "a").exit_code == 0
     assert invoke(*args, "--out", tmp_path / "b").exit_code == 0
     a, b = _rows(tmp_path / "a" / "sweep.csv"), _rows(tmp_path / "b" / "sweep.csv")
@@ -117,8 +78,7 @@ def test_a_sweep_file_runs_like_the_options(tmp_path):
         f"config: {FOCUS_YAML}\ncycle: ece15\nmethod: backward\nvary:\n  body.mass_kg: [1500, 1900]\n"
     )
     assert invoke("sweep", sweep_file, "--out", tmp_path / "f", "--quiet").exit_code == 0
-    cli = ["sweep", FOCUS_YAML, "--cycle", "ece15", "--method", "backward", "--vary", "body.mass_kg=1500,1900"]
-    assert invoke(*cli, "--out", tmp_path / "o", "--quiet").exit_code == 0
+    assert invoke(*focus_sweep("body.mass_kg=1500,1900"), "--out", tmp_path / "o", "--quiet").exit_code == 0
     assert (tmp_path / "f" / "sweep.csv").read_text() == (tmp_path / "o" / "sweep.csv").read_text()
 
 
@@ -136,7 +96,7 @@ def test_a_sweep_file_runs_like_the_options(tmp_path):
 )
 def test_bad_vary_is_one_line_exit_2(tmp_path, vary, expected):
     out = tmp_path / "o"
-    result = invoke("sweep", FOCUS_YAML, "--cycle", "ece15", "--vary", vary, "--out", out)
+    result = invoke(*focus_sweep(vary, method=None), "--out", out)
     assert result.exit_code == 2
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and all(fragment in lines[0] for fragment in expected), lines
@@ -144,7 +104,7 @@ def test_bad_vary_is_one_line_exit_2(tmp_path, vary, expected):
 
 
 def test_traces_are_written_only_when_asked_and_with_a_size_warning(tmp_path):
-    args = ["sweep", FOCUS_YAML, "--cycle", "ece15", "--method", "backward", "--vary", "body.mass_kg=1500,1700"]
+    args = focus_sweep("body.mass_kg=1500,1700")
     assert invoke(*args, "--out", tmp_path / "plain").exit_code == 0
     assert not (tmp_path / "plain" / "traces").exists()
     result = invoke(*args, "--out", tmp_path / "traced", "--traces")

@@ -16,17 +16,23 @@ from evcli.engine.trace import StepInputs, road_loads
 from evcli.physics.vehicle import VehicleParams
 
 
+def schedule_kinematics(grid: CycleGrid) -> tuple:
+    """Each step of the schedule: (start, end, mean speed [m/s], acceleration [m/s^2], mean grade
+    [-]), arrays of shape (steps,)."""
+    start, end = grid.speed_mps[:-1], grid.speed_mps[1:]
+    mean = 0.5 * (start + end)
+    accel = (end - start) / grid.time_step_s
+    grade = 0.5 * (grid.grade_frac[:-1] + grid.grade_frac[1:])
+    return start, end, mean, accel, grade
+
+
 def schedule_request_n(vehicle: VehicleParams, grid: CycleGrid) -> tuple:
     """Wheel force the schedule demands on each step, paper eq. (21), and its parts  [N].
 
     Returns (start, end, mean speed, acceleration, grade, aero, rolling, grade force, request),
     arrays of shape (steps, N) (or broadcastable to it).
     """
-    start = grid.speed_mps[:-1, None]
-    end = grid.speed_mps[1:, None]
-    mean = 0.5 * (start + end)
-    accel = (end - start) / grid.time_step_s
-    grade = 0.5 * (grid.grade_frac[:-1] + grid.grade_frac[1:])[:, None]
+    start, end, mean, accel, grade = (x[:, None] for x in schedule_kinematics(grid))
     moving = mean > 0.0
     aero, rolling, grade_n = road_loads(mean, grade, moving, vehicle)
     request = np.where(moving, vehicle.equivalent_mass_kg * accel + aero + rolling + grade_n, 0.0)

@@ -26,7 +26,9 @@ from numba import njit, prange
 from evcli.cycles import CycleGrid
 from evcli.drive_quality import epa_band_mps
 from evcli.engine import summary
+from evcli.engine.backward import schedule_kinematics
 from evcli.engine.forward import SPEED_HEADROOM_MPS, feedforward_pedal_frac
+from evcli.physics import road_load
 from evcli.physics.motor import MIN_SPEED_FOR_POWER_LIMIT_RAD_S
 from evcli.physics.powertrain import ROUNDING_REL, battery_limits_traction_each
 from evcli.physics.vehicle import VehicleParams
@@ -114,6 +116,12 @@ def _torque_for_power(power_w, w, p):
 
 
 @njit(**KERNEL)
+def _traction_budget_w(p):
+    """powertrain.traction_ac_budget_w: eq. (15)'s limit less the auxiliaries, as AC power."""
+    return max(p[MAX_DIS] - p[AUX], 0.0) * p[INV_EFF]
+
+
+@njit(**KERNEL)
 def _step(p, request_n, limit_v, mean_v, can, charge_limit_w, check_battery):
     """One step through the powertrain (powertrain.split_wheel_force and powertrain_flows), as a
     tuple: torque, motor force, friction, shortfall, wheel, mech, motor loss, inverter loss,
@@ -126,8 +134,7 @@ def _step(p, request_n, limit_v, mean_v, can, charge_limit_w, check_battery):
         wanted = ideal_nm / eff
         limit = _torque_limit(w_limit, p[TMAX], p[PMAX])
         if check_battery:
-            budget_w = max(p[MAX_DIS] - p[AUX], 0.0) * p[INV_EFF]
-            limit = min(limit, _torque_for_power(budget_w, w_limit, p))
+            limit = min(limit, _torque_for_power(_traction_budget_w(p), w_limit, p))
         torque = min(wanted, max(limit, 0.0) if can else 0.0)
     else:  # eq. (12), within the envelope, the fade and the charge acceptance
         wanted = ideal_nm * eff
@@ -187,7 +194,7 @@ def _charge_step(p, state, request_n, limit_v, mean_v, can, check_battery, dt_s)
         refused_step = refused - state[1]
         state[1] = refused
         if refused_step > 0.0:  # take only the charge that keeps the SOC at the ceiling
-            accepted_a = flows[F_CURRENT] + refused_step * p[CAP_AH] * 3600.0 / dt_s
+            accepted_a = flows[F_CURRENT] + refused_step * p[CAP_AH] * 3600.0 / dt_s  # not cap_as: trace.py's order
             accepted_w = -(p[VOC] * accepted_a - p[R_OHM] * (accepted_a * accepted_a))
             limit_w = min(max(accepted_w, 0.0), p[MAX_CHG])
             flows = _step(p, request_n, limit_v, mean_v, can, limit_w, check_battery)
@@ -258,7 +265,8 @@ def _start_totals(totals, p, speed0):
 
 @njit(**KERNEL)
 def _end_step(totals, p, soc, distance_m, k, speed_v):
-    """Record a step's end state; returns False once the battery is at its floor (latched)."""
+    """Record a step's end state; returns False from the step the battery first reached its
+    floor on (the latch: it stays False)."""
     totals[T_SOC_END] = soc * 100.0
     totals[T_V_END] = speed_v
     totals[T_DIST] = distance_m
@@ -269,7 +277,7 @@ def _end_step(totals, p, soc, distance_m, k, speed_v):
 
 
 @njit(parallel=True, **KERNEL)
-def _backward_kernel(params, binds, speed, schedule, lower, upper, dt_s, top_v, totals):
+def _backward_kernel(params, binds, speed, schedule, lower, upper, dt_s, totals):
     """Backward engine (``backward.backward_steps``) for each vehicle, into its row of ``totals``.
     ``schedule`` (4, steps) holds each step's mean speed, acceleration, cos and sin of its grade."""
     steps = speed.shape[0] - 1
@@ -289,13 +297,12 @@ def _backward_kernel(params, binds, speed, schedule, lower, upper, dt_s, top_v, 
                 rolling = mg * p[CRR] * schedule[2, k]
                 grade_n = mg * schedule[3, k]
                 request = p[MEQ] * schedule[1, k] + aero + rolling + grade_n
-            check = binds[i] or mean > top_v
-            soc, flows = _charge_step(p, state, request, mean, mean, can, check, dt_s)
+            soc, flows = _charge_step(p, state, request, mean, mean, can, binds[i], dt_s)
             next_m = distance_m + mean * dt_s
             step_m, distance_m = next_m - distance_m, next_m
             _add_step(acc, flows, p, aero, rolling, grade_n, step_m, k)
             run = _add_row(acc, speed[k + 1], speed[k + 1], lower[k + 1], upper[k + 1], run)
-            can = _end_step(acc, p, soc, distance_m, k, speed[k + 1]) and can
+            can = _end_step(acc, p, soc, distance_m, k, speed[k + 1])
 
 
 @njit(parallel=True, **KERNEL)
@@ -313,10 +320,10 @@ def _forward_kernel(params, binds, speed, grade, distance_sched, lower, upper, d
         drive_n_per_nm = p[RATIO] * p[TRANS_EFF] / p[RADIUS]
         inv_mass = 1.0 / p[MEQ]
         aero_per_v2 = 0.5 * p[RHO] * p[CD] * p[AREA]
-        rolling_flat = mg * p[CRR] * 1.0
+        rolling_flat = mg * p[CRR]  # cos 0 = 1
         max_drive_n = p[TMAX] * drive_n_per_nm
         rad_s_per_mps = p[RATIO] / p[RADIUS]
-        budget_w = max(p[MAX_DIS] - p[AUX], 0.0) * p[INV_EFF]
+        budget_w = _traction_budget_w(p)
         max_drive_w = p[PMAX] * p[TRANS_EFF]
         kd_per_step = p[KD] / dt_s
         error_gain = p[KP] + p[KI_PID] * dt_s + kd_per_step
@@ -372,7 +379,7 @@ def _forward_kernel(params, binds, speed, grade, distance_sched, lower, upper, d
             step_m, distance_m = next_m - distance_m, next_m
             _add_step(acc, flows, p, aero, rolling, grade_n, step_m, k)
             run = _add_row(acc, speed[k + 1], v_next, lower[k + 1], upper[k + 1], run)
-            can = _end_step(acc, p, soc, distance_m, k, v_next) and can
+            can = _end_step(acc, p, soc, distance_m, k, v_next)
             v = v_next
 
 
@@ -384,12 +391,10 @@ def parameter_matrix(vehicle: VehicleParams) -> np.ndarray:
 
 
 def _schedule_steps(grid: CycleGrid) -> np.ndarray:
-    """Each step's mean speed, acceleration, and cos and sin of its grade (as backward_steps
-    takes them, with numpy's trigonometry), shape (4, steps)."""
-    mean = 0.5 * (grid.speed_mps[:-1] + grid.speed_mps[1:])
-    accel = (grid.speed_mps[1:] - grid.speed_mps[:-1]) / grid.time_step_s
-    grade = 0.5 * (grid.grade_frac[:-1] + grid.grade_frac[1:])
-    rad = np.arctan(grade if np.any(grade) else np.zeros_like(grade))
+    """Each step's mean speed, acceleration, and cos and sin of its grade (with numpy's
+    trigonometry, as backward_steps takes them), shape (4, steps)."""
+    _, _, mean, accel, grade = schedule_kinematics(grid)
+    rad = road_load.grade_rad_from_frac(grade)
     return np.ascontiguousarray(np.stack([mean, accel, np.cos(rad), np.sin(rad)]))
 
 
@@ -401,9 +406,8 @@ def fused_totals(method: str, vehicle: VehicleParams, grid: CycleGrid) -> dict[s
     speed, grade = np.ascontiguousarray(grid.speed_mps), np.ascontiguousarray(grid.grade_frac)
     dt_s = grid.time_step_s
     if method == "backward":
-        top_v = float(speed.max())
-        binds = battery_limits_traction_each(vehicle, top_v)
-        _backward_kernel(params, binds, speed, _schedule_steps(grid), lower, upper, dt_s, top_v, totals)
+        binds = battery_limits_traction_each(vehicle, float(speed.max()))  # exact up to that speed
+        _backward_kernel(params, binds, speed, _schedule_steps(grid), lower, upper, dt_s, totals)
     else:
         top_v = float(speed.max()) + SPEED_HEADROOM_MPS
         binds = battery_limits_traction_each(vehicle, top_v)
