@@ -77,310 +77,344 @@ T_SHORT_STEPS, T_SHORT_MAX, T_SHORT_FIRST = (
 )
 T_DEPLETED, T_DEPLETED_M, T_CAPPED = _TOTAL["depleted_row"], _TOTAL["depleted_distance_m"], _TOTAL["power_capped_steps"]
 
-# positions in the tuple that _step returns (compile-time constants)
+# a step's flows: rows of a block's flow array (compile-time constants)
 (F_TORQUE, F_MOTOR_N, F_FRICTION_N, F_SHORTFALL_N, F_WHEEL, F_MECH, F_MOTOR_LOSS, F_INV_LOSS) = range(8)
 (F_TRANS_LOSS, F_FRICTION_W, F_REGEN, F_AUX, F_TERMINAL, F_BATT_LOSS, F_CHEMICAL, F_CURRENT) = range(8, 16)
+N_FLOWS = 16
+# a vehicle's running state: the charge counts of the SOC ceiling (eq. 17: unconstrained charge
+# [A], its largest refusal [-], this step's new refusal [-], charge [A]), distance [m], the run of
+# rows outside the EPA band, whether it may discharge (1/0); the forward loop's speed [m/s],
+# acceleration [m/s^2], PID integral [m] and last error [m/s], and distance along the schedule [m]
+(S_FREE_AS, S_REFUSED, S_REFUSED_STEP, S_CHARGE_AS, S_DIST, S_RUN, S_CAN) = range(7)
+(S_V, S_A, S_INTEGRAL, S_PREVIOUS, S_LOOP_M) = range(7, 12)
+N_STATE = 12
+# a step's inputs to the powertrain, kept for the passes after the first (and the refusal's redo)
+(X_REQUEST, X_LIMIT_V, X_MEAN_V, X_CHECK, X_AERO, X_ROLLING, X_GRADE, X_V_NEXT) = range(8)
+N_INPUTS = 8
+# a vehicle's loop invariants, as the numpy engines form them
+(C_MG, C_AERO_PER_V2, C_BIND, C_DRIVE_N_PER_NM, C_INV_MASS, C_MAX_DRIVE_N) = range(6)
+(C_MAX_DRIVE_W, C_RAD_S_PER_MPS, C_BUDGET_W, C_KD_PER_STEP, C_ERROR_GAIN) = range(6, 11)
+N_CONSTANTS = 11
 
 SHORTFALL_TOLERANCE_N = summary.SHORTFALL_TOLERANCE_N
 CAP_SHARE = 1.0 - summary.POWER_LIMIT_BAND
 MIN_SPEED = MIN_SPEED_FOR_POWER_LIMIT_RAD_S
+BLOCK = 64  # vehicles a block: one loop over them a step, which LLVM vectorises (AVX2: 4 a lane op)
 KERNEL = {"cache": True, "error_model": "numpy", "nogil": True}
+LANE = {"inline": "always", **KERNEL}  # inlined into the block loops, so that they vectorise
 
 
-@njit(**KERNEL)
+@njit(**LANE)
 def _torque_limit(speed, max_torque, max_power):
     """motor.torque_limit_nm: min(T_max, P_max / w), eqs. (9)-(10)."""
     return min(max_torque, max_power / max(speed, MIN_SPEED))
 
 
-@njit(**KERNEL)
-def _loss_w(torque, w, p):
+@njit(**LANE)
+def _loss_w(torque, w, p, j):
     """motor.loss_power_w, eq. (7)."""
-    return p[KC] * (torque * torque) + p[KI] * w + p[KW] * (w * w * w) + p[KCONST]
+    return p[KC, j] * (torque * torque) + p[KI, j] * w + p[KW, j] * (w * w * w) + p[KCONST, j]
 
 
-@njit(**KERNEL)
-def _torque_for_power(power_w, w, p):
+@njit(**LANE)
+def _torque_for_power(power_w, w, p, j):
     """motor.torque_for_electrical_power_nm: eq. (8) solved for T."""
-    kc = p[KC]
-    surplus = power_w - (w * (p[KI] + p[KW] * w * w) + p[KCONST])
-    if kc != 0.0:
-        reachable = -(w * w) / (4.0 * kc)
-    elif w == 0.0:
-        reachable = 0.0
-    else:
-        reachable = -np.inf
+    kc = p[KC, j]
+    surplus = power_w - (w * (p[KI, j] + p[KW, j] * w * w) + p[KCONST, j])
+    without_kc = 0.0 if w == 0.0 else -np.inf
+    reachable = -(w * w) / (4.0 * kc) if kc != 0.0 else without_kc
     surplus = max(surplus, reachable)
     discriminant = max(w * w + 4.0 * kc * surplus, 0.0)
     return 2.0 * surplus / max(w + math.sqrt(discriminant), 1e-12)
 
 
-@njit(**KERNEL)
-def _traction_budget_w(p):
+@njit(**LANE)
+def _traction_budget_w(p, j):
     """powertrain.traction_ac_budget_w: eq. (15)'s limit less the auxiliaries, as AC power."""
-    return max(p[MAX_DIS] - p[AUX], 0.0) * p[INV_EFF]
+    return max(p[MAX_DIS, j] - p[AUX, j], 0.0) * p[INV_EFF, j]
 
 
-@njit(**KERNEL)
-def _step(p, request_n, limit_v, mean_v, can, charge_limit_w, check_battery):
-    """One step through the powertrain (powertrain.split_wheel_force and powertrain_flows), as a
-    tuple: torque, motor force, friction, shortfall, wheel, mech, motor loss, inverter loss,
-    transmission loss, friction power, regen, aux, terminal, battery loss, chemical, current."""
-    ratio, radius, eff = p[RATIO], p[RADIUS], p[TRANS_EFF]
+@njit(**LANE)
+def _step(f, p, j, request_n, limit_v, mean_v, can, charge_limit_w, check_battery):
+    """One step through the powertrain (powertrain.split_wheel_force and powertrain_flows), into
+    column ``j`` of the flows ``f`` (``p``: the block's parameters). Branch-free: both sides are
+    computed and one is kept, so that a block's loop vectorises."""
+    ratio, radius, eff = p[RATIO, j], p[RADIUS, j], p[TRANS_EFF, j]
     ideal_nm = request_n * radius / ratio
     w_limit = ratio * limit_v / radius
-    aux = p[AUX] if can else 0.0
-    if request_n >= 0.0:  # eq. (11), within the envelope and eq. (15)
-        wanted = ideal_nm / eff
-        limit = _torque_limit(w_limit, p[TMAX], p[PMAX])
-        if check_battery:
-            limit = min(limit, _torque_for_power(_traction_budget_w(p), w_limit, p))
-        torque = min(wanted, max(limit, 0.0) if can else 0.0)
-    else:  # eq. (12), within the envelope, the fade and the charge acceptance
-        wanted = ideal_nm * eff
-        envelope = _torque_limit(w_limit, p[TMAX], p[PMAX])
-        span = max(p[FADE_FULL] - p[FADE_ZERO], 1e-9)
-        fade = min(max((limit_v - p[FADE_ZERO]) / span, 0.0), 1.0)
-        dc_floor = -(charge_limit_w + aux)
-        ac_floor = dc_floor * p[INV_EFF] if dc_floor >= 0.0 else dc_floor / p[INV_EFF]
-        battery_nm = -_torque_for_power(ac_floor, ratio * mean_v / radius, p)
-        torque = max(wanted, -max(min(envelope * fade, battery_nm), 0.0))
     w = ratio * mean_v / radius
-    if not can and torque * w + _loss_w(torque, w, p) > 0.0:  # an empty battery feeds nothing
+    aux = p[AUX, j] if can else 0.0
+    envelope = _torque_limit(w_limit, p[TMAX, j], p[PMAX, j])
+    # driving, eq. (11): within the envelope and eq. (15)
+    wanted_drive = ideal_nm / eff
+    battery_drive = _torque_for_power(_traction_budget_w(p, j), w_limit, p, j)
+    drive_limit = min(envelope, battery_drive) if check_battery else envelope
+    drive = min(wanted_drive, max(drive_limit, 0.0) if can else 0.0)
+    # braking, eq. (12): within the envelope, the fade and the charge acceptance
+    wanted_brake = ideal_nm * eff
+    span = max(p[FADE_FULL, j] - p[FADE_ZERO, j], 1e-9)
+    fade = min(max((limit_v - p[FADE_ZERO, j]) / span, 0.0), 1.0)
+    dc_floor = -(charge_limit_w + aux)
+    ac_floor = dc_floor * p[INV_EFF, j] if dc_floor >= 0.0 else dc_floor / p[INV_EFF, j]
+    battery_nm = -_torque_for_power(ac_floor, w, p, j)
+    brake = max(wanted_brake, -max(min(envelope * fade, battery_nm), 0.0))
+    braking = request_n < 0.0
+    torque, wanted = (brake, wanted_brake) if braking else (drive, wanted_drive)
+    if not can and torque * w + _loss_w(torque, w, p, j) > 0.0:  # an empty battery feeds nothing
         torque = 0.0
     ideal_n = torque * ratio / radius
     motor_n = ideal_n * eff if torque >= 0.0 else ideal_n / eff
-    friction = max(motor_n - request_n, 0.0) if request_n < 0.0 else 0.0
+    friction = max(motor_n - request_n, 0.0) if braking else 0.0
     limited = request_n > 0.0 and torque < wanted * (1.0 - ROUNDING_REL)
     shortfall = max(request_n - motor_n, 0.0) if limited else 0.0
     mech = torque * w
-    motor_loss = _loss_w(torque, w, p) if (can or torque < 0.0) else 0.0
+    motor_loss = _loss_w(torque, w, p, j) if (can or torque < 0.0) else 0.0
     ac = mech + motor_loss
-    dc = ac / p[INV_EFF] if ac >= 0.0 else ac * p[INV_EFF]
+    dc = ac / p[INV_EFF, j] if ac >= 0.0 else ac * p[INV_EFF, j]
     terminal = dc + aux
-    voc, r_ohm = p[VOC], p[R_OHM]
+    voc, r_ohm = p[VOC, j], p[R_OHM, j]
     current = 2.0 * terminal / (voc + math.sqrt(max(voc * voc - 4.0 * r_ohm * terminal, 0.0)))
-    return (
-        torque,
-        motor_n,
-        friction,
-        shortfall,
+    f[F_TORQUE, j], f[F_MOTOR_N, j], f[F_FRICTION_N, j], f[F_SHORTFALL_N, j] = torque, motor_n, friction, shortfall
+    f[F_WHEEL, j], f[F_MECH, j], f[F_MOTOR_LOSS, j], f[F_INV_LOSS, j] = (
         (motor_n - friction) * mean_v,
         mech,
         motor_loss,
         dc - ac,
-        mech - motor_n * mean_v,
-        friction * mean_v,
-        max(-dc, 0.0),
-        aux,
-        terminal,
-        (current * current) * r_ohm,
-        current * voc,
-        current,
     )
+    f[F_TRANS_LOSS, j], f[F_FRICTION_W, j], f[F_REGEN, j] = mech - motor_n * mean_v, friction * mean_v, max(-dc, 0.0)
+    f[F_AUX, j], f[F_TERMINAL, j], f[F_BATT_LOSS, j] = aux, terminal, (current * current) * r_ohm
+    f[F_CHEMICAL, j], f[F_CURRENT, j] = current * voc, current
+
+
+@njit(**LANE)
+def _first_pass(f, p, s, x, j, dt_s):
+    """Vehicle ``j``'s step (its inputs in ``x``) with the battery taking all the charge it may,
+    into ``f``; returns whether that would lift the SOC over its ceiling (eq. 17), to be redone."""
+    _step(
+        f, p, j, x[X_REQUEST, j], x[X_LIMIT_V, j], x[X_MEAN_V, j], s[S_CAN, j] > 0.0, p[MAX_CHG, j], x[X_CHECK, j] > 0.0
+    )
+    current = f[F_CURRENT, j]
+    s[S_FREE_AS, j] += current
+    unconstrained_soc = p[SOC0, j] - s[S_FREE_AS, j] * dt_s / (p[CAP_AH, j] * 3600.0)
+    before = s[S_REFUSED, j]
+    # only a charging step can raise the SOC to a new refusal
+    refused = max(before, max(unconstrained_soc - p[SOC_MAX, j], 0.0)) if current < 0.0 else before
+    s[S_REFUSED, j] = refused
+    s[S_REFUSED_STEP, j] = refused - before
+    return refused > before
 
 
 @njit(**KERNEL)
-def _charge_step(p, state, request_n, limit_v, mean_v, can, check_battery, dt_s):
-    """A step's flows with the SOC held under its ceiling; advances the charge counts in
-    ``state`` (0: unconstrained charge [A], 1: its largest refusal [-], 2: charge [A]) and
-    returns (the SOC at the step's end (eq. 17), the step's flows)."""
-    cap_as = p[CAP_AH] * 3600.0
-    flows = _step(p, request_n, limit_v, mean_v, can, p[MAX_CHG], check_battery)
-    state[0] += flows[F_CURRENT]
-    if flows[F_CURRENT] < 0.0:  # only a charging step can raise the SOC to a new refusal
-        unconstrained_soc = p[SOC0] - state[0] * dt_s / cap_as
-        refused = max(state[1], max(unconstrained_soc - p[SOC_MAX], 0.0))
-        refused_step = refused - state[1]
-        state[1] = refused
-        if refused_step > 0.0:  # take only the charge that keeps the SOC at the ceiling
-            accepted_a = flows[F_CURRENT] + refused_step * p[CAP_AH] * 3600.0 / dt_s  # not cap_as: trace.py's order
-            accepted_w = -(p[VOC] * accepted_a - p[R_OHM] * (accepted_a * accepted_a))
-            limit_w = min(max(accepted_w, 0.0), p[MAX_CHG])
-            flows = _step(p, request_n, limit_v, mean_v, can, limit_w, check_battery)
-    state[2] += flows[F_CURRENT]
-    return p[SOC0] - state[2] * dt_s / cap_as, flows
+def _redo_refused(f, p, s, x, j, dt_s):
+    """Redo a step whose charge was refused with only the charge that keeps the SOC at the
+    ceiling (the reflected SOC of ``trace._charge_limit_at_ceiling_w``)."""
+    accepted_a = f[F_CURRENT, j] + s[S_REFUSED_STEP, j] * p[CAP_AH, j] * 3600.0 / dt_s
+    accepted_w = -(p[VOC, j] * accepted_a - p[R_OHM, j] * (accepted_a * accepted_a))
+    limit_w = min(max(accepted_w, 0.0), p[MAX_CHG, j])
+    _step(f, p, j, x[X_REQUEST, j], x[X_LIMIT_V, j], x[X_MEAN_V, j], s[S_CAN, j] > 0.0, limit_w, x[X_CHECK, j] > 0.0)
 
 
-@njit(**KERNEL)
-def _add_step(totals, flows, p, aero_n, rolling_n, grade_n, step_m, k):
-    """Add one step's powers, works and limits to a vehicle's totals."""
-    chemical, wheel, mech, terminal = flows[F_CHEMICAL], flows[F_WHEEL], flows[F_MECH], flows[F_TERMINAL]
-    shortfall = flows[F_SHORTFALL_N]
-    totals[T_OUT] += max(chemical, 0.0)
-    totals[T_IN] += max(-chemical, 0.0)
-    totals[T_TERMINAL] += terminal
-    totals[T_REGEN] += flows[F_REGEN]
-    totals[T_WHEEL] += wheel
-    totals[T_TRACTION] += max(wheel, 0.0)
-    totals[T_AVAILABLE] += max(-wheel, 0.0)
-    totals[T_MOTOR_LOSS] += flows[F_MOTOR_LOSS]
-    totals[T_INV_LOSS] += flows[F_INV_LOSS]
-    totals[T_TRANS_LOSS] += flows[F_TRANS_LOSS]
-    totals[T_BATT_LOSS] += flows[F_BATT_LOSS]
-    totals[T_FRICTION] += flows[F_FRICTION_W]
-    totals[T_AUX] += flows[F_AUX]
-    totals[T_MECH_OUT] += max(mech, 0.0)
-    totals[T_MECH_IN] += max(-mech, 0.0)
-    totals[T_AERO] += aero_n * step_m
-    totals[T_ROLL] += rolling_n * step_m
-    totals[T_GRADE] += grade_n * step_m
-    totals[T_SHORT_WORK] += shortfall * step_m
-    if shortfall > SHORTFALL_TOLERANCE_N:
-        totals[T_SHORT_STEPS] += 1.0
-        if totals[T_SHORT_FIRST] < 0.0:
-            totals[T_SHORT_FIRST] = k + 1.0
-    totals[T_SHORT_MAX] = max(totals[T_SHORT_MAX], shortfall)
-    if terminal >= p[MAX_DIS] * CAP_SHARE:
-        totals[T_CAPPED] += 1.0
-
-
-@njit(**KERNEL)
-def _add_row(totals, target_v, speed_v, lower_v, upper_v, run):
-    """Add one row's tracking (error, EPA band) to a vehicle's totals; returns the current run
-    of rows outside the band."""
+@njit(**LANE)
+def _add_row(t, s, j, target_v, speed_v, lower_v, upper_v):
+    """Add one row's tracking (error, EPA band) to vehicle ``j``'s totals ``t``."""
     error = (target_v - speed_v) * KMH_PER_MPS
-    totals[T_ERR_SQ] += error * error
-    totals[T_ERR_MAX] = max(totals[T_ERR_MAX], abs(error))
-    if speed_v < lower_v or speed_v > upper_v:
-        if run == 0:
-            totals[T_EPA_RUNS] += 1.0
-        run += 1
-        totals[T_EPA_OUT] += 1.0
-        totals[T_EPA_LONG] = max(totals[T_EPA_LONG], float(run))
-        return run
-    return 0
+    t[T_ERR_SQ, j] += error * error
+    t[T_ERR_MAX, j] = max(t[T_ERR_MAX, j], abs(error))
+    outside = speed_v < lower_v or speed_v > upper_v
+    run = s[S_RUN, j]
+    t[T_EPA_RUNS, j] += 1.0 if (outside and run == 0.0) else 0.0
+    run = run + 1.0 if outside else 0.0
+    s[S_RUN, j] = run
+    t[T_EPA_OUT, j] += 1.0 if outside else 0.0
+    t[T_EPA_LONG, j] = max(t[T_EPA_LONG, j], run)
 
 
-@njit(**KERNEL)
-def _start_totals(totals, p, speed0):
-    totals[:] = 0.0
-    totals[T_SHORT_FIRST] = -1.0
-    totals[T_DEPLETED] = -1.0
-    totals[T_SOC0] = p[SOC0] * 100.0
-    totals[T_SOC_END] = p[SOC0] * 100.0
-    totals[T_V0] = speed0
-    totals[T_V_END] = speed0
+@njit(**LANE)
+def _settle(t, f, p, s, x, j, k, dt_s, target_v, lower_v, upper_v):
+    """Vehicle ``j``'s step end: its charge (eq. 17), distance, powers, works and limits into the
+    totals ``t``, the next row's tracking, and the SOC-floor latch (from the step the battery first
+    reaches its floor on, it may no longer discharge)."""
+    s[S_CHARGE_AS, j] += f[F_CURRENT, j]
+    soc = p[SOC0, j] - s[S_CHARGE_AS, j] * dt_s / (p[CAP_AH, j] * 3600.0)
+    before_m = s[S_DIST, j]
+    distance_m = before_m + x[X_MEAN_V, j] * dt_s
+    step_m = distance_m - before_m
+    s[S_DIST, j] = distance_m
+    chemical, wheel, mech, terminal = f[F_CHEMICAL, j], f[F_WHEEL, j], f[F_MECH, j], f[F_TERMINAL, j]
+    shortfall = f[F_SHORTFALL_N, j]
+    t[T_OUT, j] += max(chemical, 0.0)
+    t[T_IN, j] += max(-chemical, 0.0)
+    t[T_TERMINAL, j] += terminal
+    t[T_REGEN, j] += f[F_REGEN, j]
+    t[T_WHEEL, j] += wheel
+    t[T_TRACTION, j] += max(wheel, 0.0)
+    t[T_AVAILABLE, j] += max(-wheel, 0.0)
+    t[T_MOTOR_LOSS, j] += f[F_MOTOR_LOSS, j]
+    t[T_INV_LOSS, j] += f[F_INV_LOSS, j]
+    t[T_TRANS_LOSS, j] += f[F_TRANS_LOSS, j]
+    t[T_BATT_LOSS, j] += f[F_BATT_LOSS, j]
+    t[T_FRICTION, j] += f[F_FRICTION_W, j]
+    t[T_AUX, j] += f[F_AUX, j]
+    t[T_MECH_OUT, j] += max(mech, 0.0)
+    t[T_MECH_IN, j] += max(-mech, 0.0)
+    t[T_AERO, j] += x[X_AERO, j] * step_m
+    t[T_ROLL, j] += x[X_ROLLING, j] * step_m
+    t[T_GRADE, j] += x[X_GRADE, j] * step_m
+    t[T_SHORT_WORK, j] += shortfall * step_m
+    short = shortfall > SHORTFALL_TOLERANCE_N
+    t[T_SHORT_STEPS, j] += 1.0 if short else 0.0
+    t[T_SHORT_FIRST, j] = k + 1.0 if (short and t[T_SHORT_FIRST, j] < 0.0) else t[T_SHORT_FIRST, j]
+    t[T_SHORT_MAX, j] = max(t[T_SHORT_MAX, j], shortfall)
+    t[T_CAPPED, j] += 1.0 if terminal >= p[MAX_DIS, j] * CAP_SHARE else 0.0
+    speed_v = x[X_V_NEXT, j]
+    _add_row(t, s, j, target_v, speed_v, lower_v, upper_v)
+    t[T_SOC_END, j] = soc * 100.0
+    t[T_V_END, j] = speed_v
+    t[T_DIST, j] = distance_m
+    newly = soc < p[SOC_MIN, j] and t[T_DEPLETED, j] < 0.0
+    t[T_DEPLETED, j] = k + 1.0 if newly else t[T_DEPLETED, j]
+    t[T_DEPLETED_M, j] = distance_m if newly else t[T_DEPLETED_M, j]
+    s[S_CAN, j] = 1.0 if t[T_DEPLETED, j] < 0.0 else 0.0
+    s[S_V, j] = speed_v
 
 
-@njit(**KERNEL)
-def _end_step(totals, p, soc, distance_m, k, speed_v):
-    """Record a step's end state; returns False from the step the battery first reached its
-    floor on (the latch: it stays False)."""
-    totals[T_SOC_END] = soc * 100.0
-    totals[T_V_END] = speed_v
-    totals[T_DIST] = distance_m
-    if soc < p[SOC_MIN] and totals[T_DEPLETED] < 0.0:
-        totals[T_DEPLETED] = k + 1.0
-        totals[T_DEPLETED_M] = distance_m
-    return totals[T_DEPLETED] < 0.0
+@njit(**LANE)
+def _start_block(params, binds, first, v0, lower0, upper0, dt_s):
+    """A block's arrays, one column a vehicle (rows ``first`` on of ``params``): parameters ``p``,
+    state ``s``, loop invariants ``c``, this step's inputs ``x`` and flows ``f``, and totals ``t``
+    (the first row's tracking added)."""
+    p = np.empty((params.shape[1], BLOCK))
+    for j in range(BLOCK):
+        for column in range(params.shape[1]):
+            p[column, j] = params[first + j, column]
+    s, c = np.zeros((N_STATE, BLOCK)), np.empty((N_CONSTANTS, BLOCK))
+    x, f, t = np.zeros((N_INPUTS, BLOCK)), np.empty((N_FLOWS, BLOCK)), np.zeros((N_TOTALS, BLOCK))
+    for j in range(BLOCK):
+        c[C_MG, j] = p[MASS, j] * GRAVITY_MPS2
+        c[C_AERO_PER_V2, j] = 0.5 * p[RHO, j] * p[CD, j] * p[AREA, j]
+        c[C_BIND, j] = 1.0 if binds[first + j] else 0.0
+        c[C_DRIVE_N_PER_NM, j] = p[RATIO, j] * p[TRANS_EFF, j] / p[RADIUS, j]
+        c[C_INV_MASS, j] = 1.0 / p[MEQ, j]
+        c[C_MAX_DRIVE_N, j] = p[TMAX, j] * c[C_DRIVE_N_PER_NM, j]
+        c[C_MAX_DRIVE_W, j] = p[PMAX, j] * p[TRANS_EFF, j]
+        c[C_RAD_S_PER_MPS, j] = p[RATIO, j] / p[RADIUS, j]
+        c[C_BUDGET_W, j] = _traction_budget_w(p, j)
+        c[C_KD_PER_STEP, j] = p[KD, j] / dt_s
+        c[C_ERROR_GAIN, j] = p[KP, j] + p[KI_PID, j] * dt_s + c[C_KD_PER_STEP, j]
+        s[S_CAN, j], s[S_V, j] = 1.0, v0
+        x[X_ROLLING, j] = c[C_MG, j] * p[CRR, j]  # flat road (cos 0 = 1) until a grade is read
+        t[T_SHORT_FIRST, j], t[T_DEPLETED, j] = -1.0, -1.0
+        t[T_SOC0, j], t[T_SOC_END, j] = p[SOC0, j] * 100.0, p[SOC0, j] * 100.0
+        t[T_V0, j], t[T_V_END, j] = v0, v0
+        _add_row(t, s, j, v0, v0, lower0, upper0)
+    return p, s, c, x, f, t
+
+
+@njit(**LANE)
+def _finish_step(p, s, x, f, t, any_refused, k, dt_s, target_v, lower_v, upper_v):
+    """The step's refused charges redone (rare: a scalar loop), then every vehicle settled."""
+    if any_refused:
+        for j in range(BLOCK):
+            if s[S_REFUSED_STEP, j] > 0.0:
+                _redo_refused(f, p, s, x, j, dt_s)
+    for j in range(BLOCK):
+        _settle(t, f, p, s, x, j, k, dt_s, target_v, lower_v, upper_v)
+
+
+@njit(**LANE)
+def _store_block(out, t, first):
+    for j in range(BLOCK):
+        for column in range(N_TOTALS):
+            out[first + j, column] = t[column, j]
 
 
 @njit(parallel=True, **KERNEL)
-def _backward_kernel(params, binds, speed, schedule, lower, upper, dt_s, totals):
-    """Backward engine (``backward.backward_steps``) for each vehicle, into its row of ``totals``.
-    ``schedule`` (4, steps) holds each step's mean speed, acceleration, cos and sin of its grade."""
+def _backward_kernel(params, binds, speed, schedule, lower, upper, dt_s, out):
+    """Backward engine (``backward.backward_steps``) for blocks of vehicles, into their rows of
+    ``out``. ``schedule`` (4, steps) holds each step's mean speed, acceleration, cos and sin of its
+    grade; the vehicles (rows of ``params``) come in whole blocks."""
     steps = speed.shape[0] - 1
-    for i in prange(params.shape[0]):
-        p, acc = params[i], totals[i]
-        state = np.zeros(3)
-        _start_totals(acc, p, speed[0])
-        run = _add_row(acc, speed[0], speed[0], lower[0], upper[0], 0)
-        can, distance_m = True, 0.0
-        mg = p[MASS] * GRAVITY_MPS2
-        aero_per_v2 = 0.5 * p[RHO] * p[CD] * p[AREA]
+    for b in prange(params.shape[0] // BLOCK):
+        first = b * BLOCK
+        p, s, c, x, f, t = _start_block(params, binds, first, speed[0], lower[0], upper[0], dt_s)
         for k in range(steps):
-            mean = schedule[0, k]
-            rolling = grade_n = request = 0.0
-            aero = aero_per_v2 * mean * abs(mean)
-            if mean > 0.0:
-                rolling = mg * p[CRR] * schedule[2, k]
-                grade_n = mg * schedule[3, k]
-                request = p[MEQ] * schedule[1, k] + aero + rolling + grade_n
-            soc, flows = _charge_step(p, state, request, mean, mean, can, binds[i], dt_s)
-            next_m = distance_m + mean * dt_s
-            step_m, distance_m = next_m - distance_m, next_m
-            _add_step(acc, flows, p, aero, rolling, grade_n, step_m, k)
-            run = _add_row(acc, speed[k + 1], speed[k + 1], lower[k + 1], upper[k + 1], run)
-            can = _end_step(acc, p, soc, distance_m, k, speed[k + 1])
+            mean, accel, cos_grade, sin_grade = schedule[0, k], schedule[1, k], schedule[2, k], schedule[3, k]
+            moving = mean > 0.0
+            any_refused = False
+            for j in range(BLOCK):  # vectorised: one vehicle a SIMD lane
+                aero = c[C_AERO_PER_V2, j] * mean * abs(mean)
+                rolling = c[C_MG, j] * p[CRR, j] * cos_grade if moving else 0.0
+                grade_n = c[C_MG, j] * sin_grade if moving else 0.0
+                x[X_REQUEST, j] = p[MEQ, j] * accel + aero + rolling + grade_n if moving else 0.0
+                x[X_LIMIT_V, j], x[X_MEAN_V, j], x[X_CHECK, j], x[X_V_NEXT, j] = mean, mean, c[C_BIND, j], speed[k + 1]
+                x[X_AERO, j], x[X_ROLLING, j], x[X_GRADE, j] = aero, rolling, grade_n
+                any_refused |= _first_pass(f, p, s, x, j, dt_s)
+            _finish_step(p, s, x, f, t, any_refused, k, dt_s, speed[k + 1], lower[k + 1], upper[k + 1])
+        _store_block(out, t, first)
 
 
 @njit(parallel=True, **KERNEL)
-def _forward_kernel(params, binds, speed, grade, distance_sched, lower, upper, dt_s, top_v, feedforward, totals):
+def _forward_kernel(params, binds, speed, grade, distance_sched, lower, upper, dt_s, top_v, feedforward, out):
     """Forward engine (``forward.forward_steps``, its PID driver and the step evaluation) for
-    each vehicle, into its row of ``totals``. ``feedforward`` is (steps, N), or (0, 0) for none."""
+    blocks of vehicles, into their rows of ``out``. ``feedforward`` is (steps, vehicles), or
+    (1, vehicles) of zeros for none."""
     steps = speed.shape[0] - 1
     has_grade = np.any(grade)
-    has_feedforward = feedforward.shape[0] > 0
+    has_feedforward = feedforward.shape[0] > 1
     half_dt = 0.5 * dt_s
-    for i in prange(params.shape[0]):
-        p, acc = params[i], totals[i]
-        state = np.zeros(3)
-        mg = p[MASS] * GRAVITY_MPS2
-        drive_n_per_nm = p[RATIO] * p[TRANS_EFF] / p[RADIUS]
-        inv_mass = 1.0 / p[MEQ]
-        aero_per_v2 = 0.5 * p[RHO] * p[CD] * p[AREA]
-        rolling_flat = mg * p[CRR]  # cos 0 = 1
-        max_drive_n = p[TMAX] * drive_n_per_nm
-        rad_s_per_mps = p[RATIO] / p[RADIUS]
-        budget_w = _traction_budget_w(p)
-        max_drive_w = p[PMAX] * p[TRANS_EFF]
-        kd_per_step = p[KD] / dt_s
-        error_gain = p[KP] + p[KI_PID] * dt_s + kd_per_step
-        integral = previous = 0.0
-
-        v, a, loop_m, distance_m, can = speed[0], 0.0, 0.0, 0.0, True
-        _start_totals(acc, p, v)
-        run = _add_row(acc, speed[0], v, lower[0], upper[0], 0)
+    for b in prange(params.shape[0] // BLOCK):
+        first = b * BLOCK
+        p, s, c, x, f, t = _start_block(params, binds, first, speed[0], lower[0], upper[0], dt_s)
         for k in range(steps):
-            # the driver, eq. (1), with conditional-integration anti-windup
-            error = speed[k] - v
-            raw = error_gain * error + p[KI_PID] * integral - kd_per_step * previous
-            if has_feedforward:
-                raw = raw + feedforward[k, i]
-            u = min(max(raw, -1.0), 1.0)
-            integral = integral + error * dt_s * (1.0 if u == raw else 0.0)
-            previous = error
-            # road loads at the current speed, eqs. (18)-(20)
-            if has_grade:
-                g = np.interp(loop_m, distance_sched, grade)
-                rad = math.atan(g)
-                rolling, grade_n = mg * p[CRR] * math.cos(rad), mg * math.sin(rad)
-                resist = aero_per_v2 * v * v + rolling + grade_n
-            else:
-                rolling, grade_n = rolling_flat, 0.0
-                resist = aero_per_v2 * v * v + rolling_flat
-            # the traction limit, read again at the predicted mid-step speed
-            drive_limit = min(max_drive_n, max_drive_w / max(v, MIN_SPEED))
-            if binds[i]:
-                battery_nm = _torque_for_power(budget_w, v * rad_s_per_mps, p)
-                drive_limit = min(drive_limit, max(battery_nm, 0.0) * drive_n_per_nm)
-            if not can:
-                drive_limit = drive_limit * 0.0
-            mid = v + a * half_dt
-            drive = min(max(u, 0.0) * drive_limit, max_drive_w / max(mid, MIN_SPEED))
-            if binds[i]:
-                battery_nm = _torque_for_power(budget_w, mid * rad_s_per_mps, p)
-                drive = min(drive, max(battery_nm, 0.0) * drive_n_per_nm)
-            force = drive + min(u, 0.0) * p[BRAKE]
-            a = (force - resist) * inv_mass
-            v_next = v + a * dt_s
-            if v_next < 0.0:  # stops within the step: the brakes hold it
+            if has_grade:  # road loads of the grade where each vehicle is, eqs. (19)-(20) (not vectorised)
+                for j in range(BLOCK):
+                    rad = math.atan(np.interp(s[S_LOOP_M, j], distance_sched, grade))
+                    x[X_ROLLING, j] = c[C_MG, j] * p[CRR, j] * math.cos(rad)
+                    x[X_GRADE, j] = c[C_MG, j] * math.sin(rad)
+            row = k if has_feedforward else 0
+            target = speed[k]
+            any_refused = False
+            for j in range(BLOCK):  # vectorised: one vehicle a SIMD lane
+                v, can, bind = s[S_V, j], s[S_CAN, j] > 0.0, c[C_BIND, j] > 0.0
+                # the driver, eq. (1), with conditional-integration anti-windup
+                error = target - v
+                raw = (
+                    c[C_ERROR_GAIN, j] * error
+                    + p[KI_PID, j] * s[S_INTEGRAL, j]
+                    - c[C_KD_PER_STEP, j] * s[S_PREVIOUS, j]
+                )
+                raw = raw + feedforward[row, first + j]
+                u = min(max(raw, -1.0), 1.0)
+                s[S_INTEGRAL, j] = s[S_INTEGRAL, j] + error * dt_s * (1.0 if u == raw else 0.0)
+                s[S_PREVIOUS, j] = error
+                # road loads at the current speed, eq. (18), and the traction limit, read again
+                # at the predicted mid-step speed
+                resist = c[C_AERO_PER_V2, j] * v * v + x[X_ROLLING, j] + x[X_GRADE, j]
+                drive_limit = _torque_limit(v, c[C_MAX_DRIVE_N, j], c[C_MAX_DRIVE_W, j])
+                battery_nm = _torque_for_power(c[C_BUDGET_W, j], v * c[C_RAD_S_PER_MPS, j], p, j)
+                if bind:
+                    drive_limit = min(drive_limit, max(battery_nm, 0.0) * c[C_DRIVE_N_PER_NM, j])
+                drive_limit = drive_limit if can else drive_limit * 0.0
+                mid = v + s[S_A, j] * half_dt
+                drive = _torque_limit(mid, max(u, 0.0) * drive_limit, c[C_MAX_DRIVE_W, j])
+                battery_nm = _torque_for_power(c[C_BUDGET_W, j], mid * c[C_RAD_S_PER_MPS, j], p, j)
+                if bind:
+                    drive = min(drive, max(battery_nm, 0.0) * c[C_DRIVE_N_PER_NM, j])
+                force = drive + min(u, 0.0) * p[BRAKE, j]
+                a = (force - resist) * c[C_INV_MASS, j]
+                v_next = v + a * dt_s
+                stops = v_next < 0.0  # within the step: the brakes hold it
                 stop_m = v * v / (2.0 * max(-a, 1e-12))
-                mean, loop_step_m, v_next = stop_m / dt_s, stop_m, 0.0
-            else:
-                mean, loop_step_m = 0.5 * (v + v_next), (v + v_next) * half_dt
-            loop_m = loop_m + loop_step_m
-            # the step through the powertrain, its loads taken at the start speed
-            aero = aero_per_v2 * v * abs(v)
-            check = binds[i] or v > top_v
-            soc, flows = _charge_step(p, state, force, v, mean, can, check, dt_s)
-            next_m = distance_m + mean * dt_s
-            step_m, distance_m = next_m - distance_m, next_m
-            _add_step(acc, flows, p, aero, rolling, grade_n, step_m, k)
-            run = _add_row(acc, speed[k + 1], v_next, lower[k + 1], upper[k + 1], run)
-            can = _end_step(acc, p, soc, distance_m, k, v_next)
-            v = v_next
+                s[S_LOOP_M, j] += stop_m if stops else (v + v_next) * half_dt
+                x[X_MEAN_V, j] = stop_m / dt_s if stops else 0.5 * (v + v_next)
+                x[X_V_NEXT, j] = 0.0 if stops else v_next
+                s[S_A, j] = a
+                # the step through the powertrain, its loads taken at the start speed
+                x[X_REQUEST, j], x[X_LIMIT_V, j], x[X_AERO, j] = force, v, c[C_AERO_PER_V2, j] * v * abs(v)
+                x[X_CHECK, j] = 1.0 if (bind or v > top_v) else 0.0
+                any_refused |= _first_pass(f, p, s, x, j, dt_s)
+            _finish_step(p, s, x, f, t, any_refused, k, dt_s, speed[k + 1], lower[k + 1], upper[k + 1])
+        _store_block(out, t, first)
 
 
 def parameter_matrix(vehicle: VehicleParams) -> np.ndarray:
@@ -398,26 +432,35 @@ def _schedule_steps(grid: CycleGrid) -> np.ndarray:
     return np.ascontiguousarray(np.stack([mean, accel, np.cos(rad), np.sin(rad)]))
 
 
+def _padded(rows: np.ndarray, count: int) -> np.ndarray:
+    """``rows`` (along axis 0) with its last row repeated up to ``count``, contiguous."""
+    extra = np.repeat(rows[-1:], count - len(rows), axis=0)
+    return np.ascontiguousarray(np.concatenate([rows, extra]))
+
+
 def fused_totals(method: str, vehicle: VehicleParams, grid: CycleGrid) -> dict[str, np.ndarray]:
-    """The TOTALS of N vehicles with ``method``, each an (N,) array, without keeping any trace."""
-    params = parameter_matrix(vehicle)
-    totals = np.empty((vehicle.count, N_TOTALS))
+    """The TOTALS of N vehicles with ``method``, each an (N,) array, without keeping any trace.
+    The kernels take whole blocks: the last is filled with copies of the last vehicle."""
+    n = vehicle.count
+    padded = -(-n // BLOCK) * BLOCK
+    params = _padded(parameter_matrix(vehicle), padded)
+    out = np.empty((padded, N_TOTALS))
     lower, upper = epa_band_mps(grid.speed_mps, grid.time_step_s)
     speed, grade = np.ascontiguousarray(grid.speed_mps), np.ascontiguousarray(grid.grade_frac)
     dt_s = grid.time_step_s
     if method == "backward":
-        binds = battery_limits_traction_each(vehicle, float(speed.max()))  # exact up to that speed
-        _backward_kernel(params, binds, speed, _schedule_steps(grid), lower, upper, dt_s, totals)
+        binds = _padded(battery_limits_traction_each(vehicle, float(speed.max())), padded)  # exact to that speed
+        _backward_kernel(params, binds, speed, _schedule_steps(grid), lower, upper, dt_s, out)
     else:
         top_v = float(speed.max()) + SPEED_HEADROOM_MPS
-        binds = battery_limits_traction_each(vehicle, top_v)
+        binds = _padded(battery_limits_traction_each(vehicle, top_v), padded)
         if np.any(vehicle.feedforward):
-            feedforward = np.ascontiguousarray(feedforward_pedal_frac(vehicle, grid))
+            feedforward = _padded(feedforward_pedal_frac(vehicle, grid).T, padded).T.copy()
         else:
-            feedforward = np.zeros((0, 0))
+            feedforward = np.zeros((1, padded))
         distance = np.ascontiguousarray(grid.distance_m)
-        _forward_kernel(params, binds, speed, grade, distance, lower, upper, dt_s, top_v, feedforward, totals)
-    return {name: totals[:, i].copy() for i, name in enumerate(summary.TOTALS)}
+        _forward_kernel(params, binds, speed, grade, distance, lower, upper, dt_s, top_v, feedforward, out)
+    return {name: out[:n, i].copy() for i, name in enumerate(summary.TOTALS)}
 
 
 def fused_summary(method: str, vehicle: VehicleParams, grid: CycleGrid) -> dict[str, np.ndarray]:
