@@ -294,8 +294,13 @@ def sweep(
             staged_folder(target_out, force) as (staging, replaced),
             _progress_bar(chunk_count(plan), quiet) as advance,
         ):
-            done = run_sweep(plan, staging, traces, advance, plots=not no_plots)
-            write_files(staging, done["files"])
+            pool = drawing_pool(import_matplotlib=not no_plots)  # it imports matplotlib meanwhile
+            try:
+                done = run_sweep(plan, staging, traces, advance, plots=not no_plots, pool=pool)
+                write_files(staging, done["files"])
+            finally:
+                if pool is not None:
+                    pool.shutdown(cancel_futures=True)
     except EvsimError as exc:
         _fail(str(exc), exc.exit_code)
     if replaced[0] and not quiet:

@@ -86,14 +86,16 @@ def run_figures(outcome, pool: ProcessPoolExecutor | None = None) -> dict:
     return {name: _nth(drawn, order.index(name)) for name in jobs}
 
 
-def drawing_pool() -> ProcessPoolExecutor | None:
+def drawing_pool(import_matplotlib: bool = True) -> ProcessPoolExecutor | None:
     """A forked process that imports matplotlib while the caller simulates (on the other core), or
     None where that cannot be done (one core, not Linux, inside a daemon process). When the jobs
     come it forks a helper, matplotlib already loaded, and the two draw half each. matplotlib
-    holds the GIL while it draws, so threads would not help."""
+    holds the GIL while it draws, so threads would not help. A sweep also formats part of its
+    sweep.csv there (``import_matplotlib=False``: that alone)."""
     if not sys.platform.startswith("linux") or (os.cpu_count() or 1) < 2 or multiprocessing.current_process().daemon:
         return None
-    pool = ProcessPoolExecutor(max_workers=1, mp_context=get_context("fork"), initializer=_import_matplotlib)
+    initializer = _import_matplotlib if import_matplotlib else None
+    pool = ProcessPoolExecutor(max_workers=1, mp_context=get_context("fork"), initializer=initializer)
     pool.submit(int)  # a pool forks its worker at its first job: now, so that it imports meanwhile
     return pool
 
@@ -312,24 +314,44 @@ def batch_figure(documents: list[dict]) -> bytes:
     return _png(fig)
 
 
-def sweep_figures(table: dict[str, np.ndarray], valid: np.ndarray, results: dict) -> dict[str, bytes]:
-    """Consumption and range against each varied parameter, one figure per parameter. A large
-    sweep is drawn from a seeded random sample of MAX_SWEEP_POINTS valid variants (the same
-    variants in every figure): more dots add no information at this size and cost seconds."""
+def sweep_figures(
+    table: dict[str, np.ndarray], valid: np.ndarray, results: dict, pool: ProcessPoolExecutor | None = None
+) -> dict:
+    """Consumption and range against each varied parameter, one figure per parameter, name -> PNG
+    bytes (with a ``pool``, name -> Future of them). A large sweep is drawn from a seeded random
+    sample of MAX_SWEEP_POINTS valid variants (the same variants in every figure): more dots add
+    no information at this size and cost seconds."""
     shown = np.flatnonzero(valid)
     if len(shown) > MAX_SWEEP_POINTS:
         shown = np.sort(np.random.default_rng(0).choice(shown, MAX_SWEEP_POINTS, replace=False))
     note = "" if len(shown) == int(valid.sum()) else f" ({len(shown):,} of {int(valid.sum()):,} variants shown)"
-    figures = {}
+    names = [f"sweep_{path.replace('.', '_')}.png" for path in table]
+    sample = (
+        {path: values[shown] for path, values in table.items()},
+        {method: {key: r[key][shown] for key in SWEEP_METRICS} for method, r in results.items()},
+        note,
+    )
+    if pool is None:
+        return dict(zip(names, _sweep_pngs(*sample), strict=True))
+    drawn = pool.submit(_sweep_pngs, *sample)
+    return {name: _nth(drawn, i) for i, name in enumerate(names)}
+
+
+SWEEP_METRICS = ("consumption_kwh_per_100km", "range_km")
+
+
+def _sweep_pngs(table: dict[str, np.ndarray], results: dict, note: str) -> list[bytes]:
+    """The sweep figures of the variants drawn, in ``table``'s order."""
+    pngs = []
     for path, values in table.items():
         fig, (top, bottom) = _figure(f"Consumption and range against {path}{note}", rows=2, height_in=5.2)
         for method, r in results.items():
-            for ax, key in ((top, "consumption_kwh_per_100km"), (bottom, "range_km")):
-                ax.plot(values[shown], r[key][shown], ".", markersize=4, alpha=0.5, color=COLORS[method], label=method)
+            for ax, key in zip((top, bottom), SWEEP_METRICS, strict=True):
+                ax.plot(values, r[key], ".", markersize=4, alpha=0.5, color=COLORS[method], label=method)
         top.set_ylabel("consumption [kWh/100 km]")
         bottom.set_ylabel("range [km]")
         bottom.set_xlabel(path)
         top.legend(loc="best", fontsize=8)
         bottom.legend(loc="best", fontsize=8)
-        figures[f"sweep_{path.replace('.', '_')}.png"] = _png(fig)
-    return figures
+        pngs.append(_png(fig))
+    return pngs

@@ -17,6 +17,7 @@ import io
 import itertools
 import json
 from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -234,8 +235,11 @@ def run_sweep(
     keep_traces: bool,
     progress: Callable[[int], None] = lambda done: None,
     plots: bool = True,
+    pool: ProcessPoolExecutor | None = None,
 ) -> dict:
-    """Simulate every valid variant in chunks; write sweep.csv, sweep.md, sweep.json (and traces)."""
+    """Simulate every valid variant in chunks; write sweep.csv, sweep.md, sweep.json (and traces).
+    With a ``pool`` (``plots.drawing_pool``), the figures are drawn there and sweep.csv is
+    formatted there and here at once."""
     table = variant_table(plan.varies, plan.samples, plan.seed)
     count = len(next(iter(table.values())))
     valid, problems = validate_variants(plan.spec, table)
@@ -280,10 +284,10 @@ def run_sweep(
     if plots and valid.any():
         from evcli.plots import sweep_figures
 
-        figures = sweep_figures(table, valid, results)
+        figures = sweep_figures(table, valid, results, pool)
     files = {
         **figures,
-        "sweep.csv": _sweep_csv(plan, table, valid, problems, results),
+        "sweep.csv": _sweep_csv(table, valid, problems, results, pool),
         "sweep.md": _sweep_markdown(plan, table, valid, problems, results, list(figures)),
         "sweep.json": json.dumps(_sweep_meta(plan, count, valid), indent=2) + "\n",
     }
@@ -325,24 +329,45 @@ def _sweep_meta(plan: SweepPlan, count: int, valid: np.ndarray) -> dict:
     }
 
 
-def _sweep_csv(plan, table, valid, problems, results) -> str:
-    """One row per variant: index, validity, varied values, every metric (blank where undefined)."""
+CSV_PIECES = 16  # sweep.csv is formatted in pieces, shared between this process and a pool's
+
+
+def _sweep_csv(table, valid, problems, results, pool: ProcessPoolExecutor | None = None) -> str:
+    """One row per variant: index, validity, varied values, every metric (blank where undefined).
+    With a ``pool``, its process formats pieces from the first on and this one from the last
+    back, until they meet: the rows are the same, in the same order, however the work was shared."""
     metric_names = [(m, k) for m, r in results.items() for k in r]
     header = ["variant", "valid", *table, *(f"{m}.{k}" for m, k in metric_names), "problem"]
     numbers = np.column_stack(
         [np.arange(len(valid)), valid.astype(int), *table.values(), *(results[m][k] for m, k in metric_names)]
     )
+    reasons = dict(problems)
+    bounds = np.linspace(0, len(numbers), CSV_PIECES + 1).astype(int)
+    pieces = [
+        (numbers[a:b], a, {i: r for i, r in reasons.items() if a <= i < b}) for a, b in itertools.pairwise(bounds)
+    ]
+    if pool is None:
+        rows = [_csv_rows(*piece) for piece in pieces]
+    else:
+        queued = [pool.submit(_csv_rows, *piece) for piece in pieces]
+        rows = [""] * len(pieces)
+        for i in reversed(range(len(pieces))):  # a piece the pool has not started is formatted here
+            rows[i] = _csv_rows(*pieces[i]) if queued[i].cancel() else queued[i].result()
+    out = io.StringIO()
+    csv.writer(out, lineterminator="\n").writerow(header)
+    out.writelines(rows)
+    return out.getvalue()
+
+
+def _csv_rows(numbers: np.ndarray, first: int, reasons: dict[int, str]) -> str:
+    """sweep.csv's rows for ``numbers``, whose first row is variant ``first``."""
     body = io.StringIO()
     # 10 significant digits: rounding below 5e-11 relative (a sweep of 100,000 variants writes
     # 5 million numbers, and each digit costs formatting time)
     np.savetxt(body, numbers, fmt=["%d", "%d", *["%.10g"] * (numbers.shape[1] - 2)], delimiter=",")
     lines = body.getvalue().replace(",nan", ",").splitlines()  # undefined: a blank cell
-    reasons = dict(problems)
-    out = io.StringIO()
-    csv.writer(out, lineterminator="\n").writerow(header)
-    for i, line in enumerate(lines):
-        out.write(f"{line},{_csv_cell(reasons[i]) if i in reasons else ''}\n")
-    return out.getvalue()
+    problem = {i - first: _csv_cell(r) for i, r in reasons.items()}
+    return "".join(f"{line},{problem.get(i, '')}\n" for i, line in enumerate(lines))
 
 
 def _csv_cell(text: str) -> str:

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from evcli.cycles import resolve_cycle
-from evcli.engine.fused import fused_summary
+from evcli.engine.fused import BLOCK, fused_summary
 from evcli.engine.params import vehicle_params
 from evcli.engine.run import cycle_grid, simulate
 from tests.conftest import hilly_cycle, variant
@@ -34,6 +34,20 @@ def test_fused_kernels_equal_the_engines(focus, method, cycle_name):
     reference = simulate(method, vehicle, grid, keep_traces=False).summary
     fused = fused_summary(method, vehicle, grid)
     assert list(fused) == list(reference)
+    for name, expected in reference.items():
+        np.testing.assert_allclose(fused[name], expected, rtol=1e-9, atol=1e-9, equal_nan=True, err_msg=name)
+
+
+@pytest.mark.parametrize("method", ["backward", "forward"])
+def test_fused_kernels_over_several_blocks(focus, method):
+    """The kernels take vehicles in blocks (SIMD lanes) and pad the last one: more vehicles than a
+    block, each stressed variant in several lanes and blocks, give each the engines' figures."""
+    specs = [variant(focus, **changes) for changes in STRESSED.values()] * (BLOCK // len(STRESSED) + 2)
+    assert len(specs) > BLOCK and len(specs) % BLOCK
+    vehicle = vehicle_params(specs)
+    grid = cycle_grid(method, resolve_cycle("udds"), focus.simulation.time_step_s)
+    reference = simulate(method, vehicle, grid, keep_traces=False).summary
+    fused = fused_summary(method, vehicle, grid)
     for name, expected in reference.items():
         np.testing.assert_allclose(fused[name], expected, rtol=1e-9, atol=1e-9, equal_nan=True, err_msg=name)
 

@@ -126,3 +126,32 @@ def test_a_sweep_file_is_read_with_the_guarded_yaml_loader(tmp_path):
     result = invoke("sweep", sweep_file, "--out", tmp_path / "o")
     assert result.exit_code == 2 and "duplicate key 'cycle'" in result.stderr
     assert not (tmp_path / "o").exists()
+
+
+def test_sweep_csv_shared_with_a_helper_process_is_the_same_file():
+    """sweep.csv formatted in pieces by this process and a pool's, whoever takes which, equals
+    the file formatted here alone; each invalid variant's reason lands on its own row."""
+    from evcli.plots import drawing_pool
+    from evcli.sweep import _sweep_csv
+
+    count = 1003  # pieces of uneven length
+    rng = np.random.default_rng(1)
+    table = {"body.mass_kg": rng.uniform(1400, 2000, count)}
+    valid = rng.random(count) > 0.1
+    problems = [(int(i), f"reason, {i}") for i in np.flatnonzero(~valid)]
+    consumption = np.where(valid, rng.uniform(10, 20, count), np.nan)
+    results = {"backward": {"consumption_kwh_per_100km": consumption}}
+    alone = _sweep_csv(table, valid, problems, results)
+    pool = drawing_pool(import_matplotlib=False)
+    if pool is None:
+        pytest.skip("no helper process on this platform")
+    try:
+        shared = _sweep_csv(table, valid, problems, results, pool)
+    finally:
+        pool.shutdown()
+    assert shared == alone
+    rows = list(csv.DictReader(alone.splitlines()))
+    assert [int(r["variant"]) for r in rows] == list(range(count))
+    for index, reason in problems:
+        assert rows[index]["problem"] == reason and rows[index]["backward.consumption_kwh_per_100km"] == ""
+    assert all(r["problem"] == "" for r, ok in zip(rows, valid, strict=True) if ok)
