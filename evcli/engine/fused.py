@@ -101,22 +101,25 @@ CAP_SHARE = 1.0 - summary.POWER_LIMIT_BAND
 MIN_SPEED = MIN_SPEED_FOR_POWER_LIMIT_RAD_S
 BLOCK = 64  # vehicles a block: one loop over them a step, which LLVM vectorises (AVX2: 4 a lane op)
 KERNEL = {"cache": True, "error_model": "numpy", "nogil": True}
-LANE = {"inline": "always", **KERNEL}  # inlined into the block loops, so that they vectorise
+# helpers that touch a block's arrays are inlined (numba IR) into the kernels: only there does
+# LLVM see that the arrays are fresh and apart, and vectorise the loops over a block. The scalar
+# helpers LLVM inlines itself (inlining them in numba costs compile time and gains nothing).
+LANE = {"inline": "always", **KERNEL}
 
 
-@njit(**LANE)
+@njit(**KERNEL)
 def _torque_limit(speed, max_torque, max_power):
     """motor.torque_limit_nm: min(T_max, P_max / w), eqs. (9)-(10)."""
     return min(max_torque, max_power / max(speed, MIN_SPEED))
 
 
-@njit(**LANE)
+@njit(**KERNEL)
 def _loss_w(torque, w, p, j):
     """motor.loss_power_w, eq. (7)."""
     return p[KC, j] * (torque * torque) + p[KI, j] * w + p[KW, j] * (w * w * w) + p[KCONST, j]
 
 
-@njit(**LANE)
+@njit(**KERNEL)
 def _torque_for_power(power_w, w, p, j):
     """motor.torque_for_electrical_power_nm: eq. (8) solved for T."""
     kc = p[KC, j]
@@ -128,7 +131,7 @@ def _torque_for_power(power_w, w, p, j):
     return 2.0 * surplus / max(w + math.sqrt(discriminant), 1e-12)
 
 
-@njit(**LANE)
+@njit(**KERNEL)
 def _traction_budget_w(p, j):
     """powertrain.traction_ac_budget_w: eq. (15)'s limit less the auxiliaries, as AC power."""
     return max(p[MAX_DIS, j] - p[AUX, j], 0.0) * p[INV_EFF, j]
@@ -321,7 +324,7 @@ def _finish_step(p, s, x, f, t, any_refused, k, dt_s, target_v, lower_v, upper_v
         _settle(t, f, p, s, x, j, k, dt_s, target_v, lower_v, upper_v)
 
 
-@njit(**LANE)
+@njit(**KERNEL)
 def _store_block(out, t, first):
     for j in range(BLOCK):
         for column in range(N_TOTALS):
