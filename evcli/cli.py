@@ -22,9 +22,9 @@ from evcli import __version__, units
 from evcli.batch import DEFAULT_CYCLES, batch_files, plan_batch, run_batch, summary_table
 from evcli.cycles import ALIASES, bundled_cycle_names, resolve_cycle
 from evcli.diff import diff_json, diff_markdown, diff_results, load_results
+from evcli.drawing import drawing_pool
 from evcli.errors import ConfigError, EvsimError
 from evcli.output import staged_folder, write_files, write_folder
-from evcli.plots import drawing_pool
 from evcli.report import run_folder_files
 from evcli.resources import bundled_dir
 from evcli.runner import run_vehicle

@@ -9,15 +9,12 @@ visible.
 from __future__ import annotations
 
 import io
-import multiprocessing
-import os
-import sys
-from concurrent.futures import Future, ProcessPoolExecutor
-from multiprocessing import get_context
+from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
 from evcli import units
+from evcli.drawing import draw, draw_on_two_cores, nth
 from evcli.drive_quality import epa_band_mps
 
 MAX_POINTS = 1500
@@ -75,59 +72,15 @@ def _figure(title: str, rows: int = 1, height_in: float | None = None) -> tuple:
 
 def run_figures(outcome, pool: ProcessPoolExecutor | None = None) -> dict:
     """The eight figures of a run (``RunOutcome``), name -> PNG bytes; with a ``pool`` (see
-    :func:`drawing_pool`), name -> Future of the bytes, drawn while the caller writes its other
+    :func:`evcli.drawing.drawing_pool`), name -> Future of the bytes, drawn while the caller writes its other
     files. The bytes are the same either way."""
     jobs = _run_jobs(outcome)
     if pool is None:
-        return {name: _draw(job) for name, job in jobs.items()}
+        return {name: draw(job) for name, job in jobs.items()}
     # the two-panel figures cost most: one to each process, the rest dealt alternately
     order = sorted(jobs, key=lambda name: name not in TWO_PANEL_FIGURES)
-    drawn = pool.submit(_draw_on_two_cores, [jobs[name] for name in order])
-    return {name: _nth(drawn, order.index(name)) for name in jobs}
-
-
-def drawing_pool(import_matplotlib: bool = True) -> ProcessPoolExecutor | None:
-    """A forked process that imports matplotlib while the caller simulates (on the other core), or
-    None where that cannot be done (one core, not Linux, inside a daemon process). When the jobs
-    come it forks a helper, matplotlib already loaded, and the two draw half each. matplotlib
-    holds the GIL while it draws, so threads would not help. A sweep also formats part of its
-    sweep.csv there (``import_matplotlib=False``: that alone)."""
-    if not sys.platform.startswith("linux") or (os.cpu_count() or 1) < 2 or multiprocessing.current_process().daemon:
-        return None
-    initializer = _import_matplotlib if import_matplotlib else None
-    pool = ProcessPoolExecutor(max_workers=1, mp_context=get_context("fork"), initializer=initializer)
-    pool.submit(int)  # a pool forks its worker at its first job: now, so that it imports meanwhile
-    return pool
-
-
-def _draw_on_two_cores(jobs: list[tuple]) -> list[bytes]:
-    """Draw ``jobs`` in this process and a forked helper (matplotlib already loaded), alternately;
-    PNG bytes in job order."""
-    with ProcessPoolExecutor(max_workers=1, mp_context=get_context("fork")) as helper:
-        theirs = [helper.submit(_draw, job) for job in jobs[1::2]]
-        mine = [_draw(job) for job in jobs[0::2]]
-        drawn = [None] * len(jobs)
-        drawn[0::2], drawn[1::2] = mine, [future.result() for future in theirs]
-    return drawn
-
-
-def _nth(drawn: Future, index: int) -> Future:
-    """A Future of item ``index`` of ``drawn``'s list."""
-    item: Future = Future()
-    drawn.add_done_callback(
-        lambda done: item.set_exception(done.exception()) if done.exception() else item.set_result(done.result()[index])
-    )
-    return item
-
-
-def _import_matplotlib() -> None:
-    import matplotlib.backends.backend_agg
-    import matplotlib.figure  # noqa: F401
-
-
-def _draw(job: tuple) -> bytes:
-    function, *args = job
-    return function(*args)
+    drawn = pool.submit(draw_on_two_cores, [jobs[name] for name in order])
+    return {name: nth(drawn, order.index(name)) for name in jobs}
 
 
 def _run_jobs(outcome) -> dict[str, tuple]:
@@ -334,7 +287,7 @@ def sweep_figures(
     if pool is None:
         return dict(zip(names, _sweep_pngs(*sample), strict=True))
     drawn = pool.submit(_sweep_pngs, *sample)
-    return {name: _nth(drawn, i) for i, name in enumerate(names)}
+    return {name: nth(drawn, i) for i, name in enumerate(names)}
 
 
 SWEEP_METRICS = ("consumption_kwh_per_100km", "range_km")

@@ -238,7 +238,7 @@ def run_sweep(
     pool: ProcessPoolExecutor | None = None,
 ) -> dict:
     """Simulate every valid variant in chunks; write sweep.csv, sweep.md, sweep.json (and traces).
-    With a ``pool`` (``plots.drawing_pool``), the figures are drawn there and sweep.csv is
+    With a ``pool`` (``drawing.drawing_pool``), the figures are drawn there and sweep.csv is
     formatted there and here at once."""
     table = variant_table(plan.varies, plan.samples, plan.seed)
     count = len(next(iter(table.values())))

@@ -131,7 +131,7 @@ def test_a_sweep_file_is_read_with_the_guarded_yaml_loader(tmp_path):
 def test_sweep_csv_shared_with_a_helper_process_is_the_same_file():
     """sweep.csv formatted in pieces by this process and a pool's, whoever takes which, equals
     the file formatted here alone; each invalid variant's reason lands on its own row."""
-    from evcli.plots import drawing_pool
+    from evcli.drawing import drawing_pool
     from evcli.sweep import _sweep_csv
 
     count = 1003  # pieces of uneven length
