@@ -34,7 +34,8 @@ from evcli.report import trace_csv
 from evcli.spec import VehicleSpec, _format_error, flatten_spec, load_spec
 
 SWEEP_SCHEMA = "evsim.sweep/1"
-CHUNK_VEHICLES = {"forward": 500, "backward": 20_000}  # variants per engine call: bounds the memory
+# variants per engine call: bounds the memory (whole blocks of the fused kernels' 64 vehicles)
+CHUNK_VEHICLES = {"forward": 512, "backward": 20_480}
 KEY_METRICS = [
     "net_battery_energy_kwh",
     "consumption_kwh_per_100km",

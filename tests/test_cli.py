@@ -81,6 +81,39 @@ def test_bundled_configs_and_cycles_are_found_from_any_folder(tmp_path):
     assert json.loads((tmp_path / "o" / "summary.json").read_text())["cycle"]["name"] == "wltc_class3b"
 
 
+def test_the_console_script_draws_the_same_figures_and_fails_cleanly(tmp_path):
+    """`python -m evcli` (the evsim script: its drawing process forked before the CLI's imports)
+    writes the figures an in-process run writes, byte for byte; on bad input that process is
+    ended and the error is the usual one line, exit 2."""
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])}
+    args = ["run", str(FOCUS_YAML), "--cycle", "ece15"]
+    done = subprocess.run(
+        [sys.executable, "-m", "evcli", *args, "--out", str(tmp_path / "script")], env=env, capture_output=True
+    )
+    assert done.returncode == 0, done.stderr
+    assert invoke(*args, "--plots", "--out", tmp_path / "inside").exit_code == 0
+    pngs = sorted(p.name for p in (tmp_path / "inside").glob("*.png"))
+    assert len(pngs) == 8
+    for name in pngs:
+        assert (tmp_path / "script" / name).read_bytes() == (tmp_path / "inside" / name).read_bytes(), name
+    bad = subprocess.run(
+        [sys.executable, "-m", "evcli", "run", str(tmp_path / "missing.yaml"), "--cycle", "udds"],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert bad.returncode == 2 and bad.stderr.startswith("evsim: error:") and len(bad.stderr.splitlines()) == 1
+
+
+def test_only_a_run_with_figures_forks_the_drawing_process_early():
+    from evcli.launch import draws_figures
+
+    assert draws_figures(["run", "focus", "--cycle", "udds"])
+    for args in ([], ["run", "focus", "--no-plots"], ["run", "--help"], ["sweep", "focus"], ["validate", "x"]):
+        assert not draws_figures(args), args
+
+
 def test_help_explains_every_command():
     assert "backward" in invoke("--help").output
     for command in ("run", "validate", "cycles"):
