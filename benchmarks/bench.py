@@ -15,6 +15,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from functools import partial
 from pathlib import Path
 
 from evcli.cycles import resolve_cycle
@@ -66,25 +67,18 @@ def main() -> None:
         f"{back_batch_s / args.batch * 1e3:.3f} ms per vehicle"
     )
 
+    # whole `evsim run` processes, started as the evsim script starts them (python -m evcli)
     with tempfile.TemporaryDirectory() as tmp:
         config = str(REPO / "configs" / "focus.yaml")
-        command = [
-            sys.executable,
-            "-m",
-            "evcli.cli",
-            "run",
-            config,
-            "--cycle",
-            "udds",
-            "--out",
-            f"{tmp}/run",
-            "--quiet",
-        ]
-        process_s = best_of(3, lambda: subprocess.run(command, check=True))
-        bare_s = best_of(3, lambda: subprocess.run([*command, "--no-plots"], check=True))
-    print(f"whole process: evsim run configs/focus.yaml --cycle udds:            {process_s:6.2f} s")
-    print(f"whole process: evsim run configs/focus.yaml --cycle udds --no-plots: {bare_s:6.2f} s")
-    print(f"the 8 figures add {process_s - bare_s:.2f} s = {(process_s - bare_s) / process_s * 100:.0f} % of the run")
+        for cycle in ("udds", "ece15", "wltp"):
+            command = [sys.executable, "-m", "evcli", "run", config, "--cycle", cycle, "--out", f"{tmp}/run"]
+            process_s = best_of(3, partial(subprocess.run, [*command, "--force", "--quiet"], check=True))
+            bare_s = best_of(3, partial(subprocess.run, [*command, "--force", "--quiet", "--no-plots"], check=True))
+            name = f"evsim run configs/focus.yaml --cycle {cycle}"
+            print(f"whole process: {name}:{' ' * 12}{process_s:6.2f} s")
+            print(f"whole process: {name} --no-plots: {bare_s:6.2f} s")
+            share = (process_s - bare_s) / process_s * 100
+            print(f"the 8 figures add {process_s - bare_s:.2f} s = {share:.0f} % of the {cycle} run")
 
 
 if __name__ == "__main__":

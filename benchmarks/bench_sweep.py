@@ -84,6 +84,19 @@ def single_path_s(method: str, runs: int) -> float:
     return (time.perf_counter() - start) / runs
 
 
+def kernel_ns_per_step(method: str, count: int) -> float:
+    """The fused kernel alone, ``count`` Focus variants on UDDS: ns per vehicle and step."""
+    from evcli.engine.fused import fused_totals
+
+    spec = load_spec(REPO / "configs" / "focus.yaml")
+    vehicle = vehicle_params([spec] * count)
+    grid = cycle_grid(method, resolve_cycle("udds"), spec.simulation.time_step_s)
+    fused_totals(method, vehicle, grid)  # loaded (or compiled) and warmed
+    start = time.perf_counter()
+    fused_totals(method, vehicle, grid)
+    return (time.perf_counter() - start) / (count * grid.steps) * 1e9
+
+
 def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--forward", type=int, default=10_000)
@@ -104,6 +117,8 @@ def main() -> None:
                 f"{'':8s} one at a time through the single-run path: {per_single * 1e3:.2f} ms per variant "
                 f"-> throughput ratio {per_single * count / wall:.1f}x"
             )
+    for method, count in (("forward", 2048), ("backward", 20_480)):
+        print(f"{method:8s} fused kernel alone: {kernel_ns_per_step(method, count):.1f} ns per vehicle and step")
 
 
 if __name__ == "__main__":
