@@ -72,8 +72,8 @@ def _figure(title: str, rows: int = 1, height_in: float | None = None) -> tuple:
 
 def run_figures(outcome, pool: ProcessPoolExecutor | None = None) -> dict:
     """The eight figures of a run (``RunOutcome``), name -> PNG bytes; with a ``pool`` (see
-    :func:`evcli.drawing.drawing_pool`), name -> Future of the bytes, drawn while the caller writes its other
-    files. The bytes are the same either way."""
+    :func:`evcli.drawing.drawing_pool`), name -> Future of the bytes, drawn while the caller
+    writes its other files. The bytes are the same either way."""
     jobs = _run_jobs(outcome)
     if pool is None:
         return {name: draw(job) for name, job in jobs.items()}
@@ -267,6 +267,9 @@ def batch_figure(documents: list[dict]) -> bytes:
     return _png(fig)
 
 
+SWEEP_METRICS = ("consumption_kwh_per_100km", "range_km")
+
+
 def sweep_figures(
     table: dict[str, np.ndarray], valid: np.ndarray, results: dict, pool: ProcessPoolExecutor | None = None
 ) -> dict:
@@ -288,9 +291,6 @@ def sweep_figures(
         return dict(zip(names, _sweep_pngs(*sample), strict=True))
     drawn = pool.submit(_sweep_pngs, *sample)
     return {name: nth(drawn, i) for i, name in enumerate(names)}
-
-
-SWEEP_METRICS = ("consumption_kwh_per_100km", "range_km")
 
 
 def _sweep_pngs(table: dict[str, np.ndarray], results: dict, note: str) -> list[bytes]:

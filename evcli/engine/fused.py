@@ -1,10 +1,14 @@
-"""Fused sweep kernels: each vehicle's whole run in one compiled loop, keeping only its TOTALS.
+"""Fused sweep kernels: each vehicle's whole run in compiled loops, keeping only its TOTALS.
 
 A sweep wants the summary of thousands of variants, not their traces. The numpy engines build
-(steps, N) arrays for every column and pass over them about 150 times; here numba compiles one
-loop per vehicle (vehicles spread over the cores) that takes a step, evaluates the powertrain for
-it and adds the step to the run's totals (``summary.TOTALS``), so nothing of size steps x N is
-ever held. The totals then go through the same :func:`summary.summary_from_totals` as a trace's.
+(steps, N) arrays for every column and pass over them about 150 times; here numba compiles the
+run of a *block* of BLOCK vehicles (blocks spread over the cores): at each step one loop over the
+block takes the engine's step and evaluates the powertrain for every vehicle, and a second adds
+the step to each vehicle's totals (``summary.TOTALS``), so nothing of size steps x N is ever
+held. The loops are branch-free (both sides of a limit computed, one kept) and index the block's
+arrays (a row a quantity, a column a vehicle) directly, so LLVM vectorises them: four vehicles an
+AVX2 instruction. The totals then go through the same :func:`summary.summary_from_totals` as a
+trace's.
 
 The step is the one the numpy engines take, operation for operation in the same order (paper eqs.
 (1), (7)-(13), (15)-(21)): `evsim run`'s results are the reference, and the tests hold every
@@ -99,7 +103,7 @@ N_CONSTANTS = 11
 SHORTFALL_TOLERANCE_N = summary.SHORTFALL_TOLERANCE_N
 CAP_SHARE = 1.0 - summary.POWER_LIMIT_BAND
 MIN_SPEED = MIN_SPEED_FOR_POWER_LIMIT_RAD_S
-BLOCK = 64  # vehicles a block: one loop over them a step, which LLVM vectorises (AVX2: 4 a lane op)
+BLOCK = 64  # vehicles a block: its arrays stay in the core's caches
 KERNEL = {"cache": True, "error_model": "numpy", "nogil": True}
 # helpers that touch a block's arrays are inlined (numba IR) into the kernels: only there does
 # LLVM see that the arrays are fresh and apart, and vectorise the loops over a block. The scalar
