@@ -51,23 +51,54 @@ def _thin(*arrays: np.ndarray) -> list[np.ndarray]:
     return [a[::step] for a in arrays]
 
 
-def _figure(title: str, rows: int = 1, height_in: float | None = None) -> tuple:
-    from matplotlib.figure import Figure  # imported on first use: evsim without figures never pays for it
+_REUSABLE: dict[tuple[int, float], tuple] = {}  # this process's figures to draw the next one into
 
+
+def _figure(title: str, rows: int = 1, height_in: float | None = None, reuse: bool = True) -> tuple:
+    """A figure of ``rows`` axes sharing x, ``height_in`` high, titled; and its axes. With
+    ``reuse``, the last such figure this process drew, emptied of its data, labels and limits:
+    its axes and tick artists are kept, which saves about a third of a figure's cost, and the
+    PNG is the same byte for byte (tests/test_plots.py). A figure that sets its own ticks or
+    draws bars passes reuse=False."""
     height = height_in or SIZE_IN[1]
+    if reuse and (rows, height) in _REUSABLE:
+        fig, axes = _REUSABLE[(rows, height)]
+        _empty(axes)
+    else:
+        fig, axes = _new_figure(rows, height)
+        if reuse:
+            _REUSABLE[(rows, height)] = fig, axes
+    fig.suptitle(title, fontsize=12)
+    return fig, axes
+
+
+def _new_figure(rows: int, height: float) -> tuple:
+    from matplotlib.figure import Figure  # imported on first use: evsim without figures never pays for it
+    from matplotlib.ticker import MaxNLocator
+
     fig = Figure(figsize=(SIZE_IN[0], height))
     # fixed margins: a layout engine would cost more than the drawing
     fig.subplots_adjust(left=0.09, right=0.98, top=1 - 0.45 / height, bottom=0.5 / height + 0.03, hspace=0.12)
     axes = fig.subplots(rows, 1, sharex=True, squeeze=False)[:, 0].tolist()
-    fig.suptitle(title, fontsize=12)
-    from matplotlib.ticker import MaxNLocator
-
     for ax in axes:
         ax.grid(True, alpha=0.3)
         # at most ~6 ticks an axis: each tick is four artists to lay out and draw
         ax.xaxis.set_major_locator(MaxNLocator(6))
         ax.yaxis.set_major_locator(MaxNLocator(6))
     return fig, axes
+
+
+def _empty(axes: list) -> None:
+    """Take a drawn figure's data, legends, labels and fixed limits off its axes."""
+    for ax in axes:
+        for artist in [*ax.lines, *ax.collections, *ax.patches, *ax.texts]:
+            artist.remove()
+        if ax.get_legend() is not None:
+            ax.get_legend().remove()
+        ax.set_xlabel("")
+        ax.set_ylabel("")
+        ax.set_autoscale_on(True)
+        ax.relim()
 
 
 def run_figures(outcome, pool: ProcessPoolExecutor | None = None) -> dict:
@@ -200,7 +231,7 @@ ENERGY_BARS = [
 
 
 def _energy(summaries: dict, label: str) -> bytes:
-    fig, (ax,) = _figure(f"Where the energy went: {label}")
+    fig, (ax,) = _figure(f"Where the energy went: {label}", reuse=False)
     methods = list(summaries)
     x = np.arange(len(ENERGY_BARS))
     width = 0.8 / len(methods)
@@ -239,7 +270,7 @@ def batch_figure(documents: list[dict]) -> bytes:
     vehicles = list(dict.fromkeys(d["vehicle"]["name"] for d in documents))
     cycles = list(dict.fromkeys(d["cycle"]["name"] for d in documents))
     methods = list(documents[0]["methods"])
-    fig, (ax,) = _figure("Consumption by vehicle and cycle", height_in=4.8)
+    fig, (ax,) = _figure("Consumption by vehicle and cycle", height_in=4.8, reuse=False)
     x = np.arange(len(cycles))
     slots = len(vehicles) * len(methods)
     width = 0.8 / slots
