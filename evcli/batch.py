@@ -12,7 +12,7 @@ import csv
 import io
 import json
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -20,9 +20,10 @@ from tabulate import tabulate
 
 from evcli import __version__
 from evcli.cycles import DriveCycle, resolve_cycle
+from evcli.drawing import draw_each
 from evcli.errors import ConfigError, EvsimError
 from evcli.output import BATCH_SCHEMA, write_files
-from evcli.report import run_folder_files, summary_document
+from evcli.report import run_folder_files, run_folder_text_files, summary_document
 from evcli.runner import run_vehicles
 from evcli.spec import VehicleSpec, load_spec
 
@@ -103,16 +104,27 @@ def _groups(plans: Sequence[PlannedRun]) -> list[list[PlannedRun]]:
     return list(groups.values())
 
 
-def _run_group(group: list[PlannedRun], methods: tuple[str, ...], staging: Path, plots: bool) -> list[dict]:
-    """Simulate a group together and write its run folders; returns their summary documents."""
+def _run_group(
+    group: list[PlannedRun], methods: tuple[str, ...], staging: Path, plots: bool, draw_here: bool = True
+) -> tuple[list[dict], list[tuple[str, dict]]]:
+    """Simulate a group together and write its run folders. Returns their summary documents and,
+    with ``plots`` but not ``draw_here``, each folder's figure jobs (name -> job, for
+    ``drawing.draw``) to be drawn elsewhere; the folders' report.md embed them already."""
     outcomes = run_vehicles([p.spec for p in group], [p.config_label for p in group], group[0].cycle, methods)
-    documents = []
+    documents, figure_jobs = [], []
     for plan, outcome in zip(group, outcomes, strict=True):
         folder = staging / plan.folder
         folder.mkdir()
-        write_files(folder, run_folder_files(outcome, plots))
+        if plots and not draw_here:
+            from evcli.plots import run_figure_jobs
+
+            jobs = run_figure_jobs(outcome)
+            write_files(folder, run_folder_text_files(outcome, list(jobs)))
+            figure_jobs.append((plan.folder, jobs))
+        else:
+            write_files(folder, run_folder_files(outcome, plots))
         documents.append({"folder": plan.folder, **summary_document(outcome)})
-    return documents
+    return documents, figure_jobs
 
 
 def run_batch(
@@ -123,19 +135,32 @@ def run_batch(
     progress: Callable[[int], None] = lambda done: None,
     plots: bool = True,
 ) -> list[dict]:
-    """Run every planned run into ``staging``; returns the summary documents in plan order."""
+    """Run every planned run into ``staging``; returns the summary documents in plan order.
+
+    With more than one process, the groups are simulated in a pool, and each run's figures are
+    drawn there too, as one more job a run: a process that is done with its groups draws the
+    figures of the others, so the cores stay busy (the figures cost more than the simulations)."""
     groups = _groups(plans)
     documents: list[dict] = []
-    if jobs <= 1 or len(groups) == 1:
+    if jobs <= 1 or (len(groups) == 1 and not plots):
         for group in groups:
-            documents += _run_group(group, methods, staging, plots)
+            documents += _run_group(group, methods, staging, plots)[0]
             progress(len(group))
     else:
-        with ProcessPoolExecutor(max_workers=min(jobs, len(groups))) as pool:
-            futures = [pool.submit(_run_group, group, methods, staging, plots) for group in groups]
-            for group, future in zip(groups, futures, strict=True):
-                documents += future.result()
-                progress(len(group))
+        with ProcessPoolExecutor(max_workers=min(jobs, len(plans) if plots else len(groups))) as pool:
+            simulated = {pool.submit(_run_group, group, methods, staging, plots, False): group for group in groups}
+            drawn = {}
+            for future in as_completed(simulated):
+                group_documents, figure_jobs = future.result()
+                documents += group_documents
+                for folder, jobs_of_run in figure_jobs:
+                    drawn[pool.submit(draw_each, list(jobs_of_run.values()))] = (folder, list(jobs_of_run))
+                if not plots:
+                    progress(len(simulated[future]))
+            for future in as_completed(drawn):
+                folder, names = drawn[future]
+                write_files(staging / folder, dict(zip(names, future.result(), strict=True)))
+                progress(1)
     order = {plan.folder: i for i, plan in enumerate(plans)}
     return sorted(documents, key=lambda d: order[d["folder"]])
 

@@ -74,8 +74,14 @@ def nth(drawn: Future, index: int) -> Future:
 
 
 def draw(job: tuple) -> bytes:
+    """A figure's PNG bytes from its job: (drawing function, *its arguments)."""
     function, *args = job
     return function(*args)
+
+
+def draw_each(jobs: list[tuple]) -> list[bytes]:
+    """:func:`draw` of each job, in order, in this process."""
+    return [draw(job) for job in jobs]
 
 
 def _import_matplotlib() -> None:

@@ -105,7 +105,7 @@ def run_figures(outcome, pool: ProcessPoolExecutor | None = None) -> dict:
     """The eight figures of a run (``RunOutcome``), name -> PNG bytes; with a ``pool`` (see
     :func:`evcli.drawing.drawing_pool`), name -> Future of the bytes, drawn while the caller
     writes its other files. The bytes are the same either way."""
-    jobs = _run_jobs(outcome)
+    jobs = run_figure_jobs(outcome)
     if pool is None:
         return {name: draw(job) for name, job in jobs.items()}
     # the two-panel figures cost most: one to each process, the rest dealt alternately
@@ -114,7 +114,7 @@ def run_figures(outcome, pool: ProcessPoolExecutor | None = None) -> dict:
     return {name: nth(drawn, order.index(name)) for name in jobs}
 
 
-def _run_jobs(outcome) -> dict[str, tuple]:
+def run_figure_jobs(outcome) -> dict[str, tuple]:
     """What each figure needs: plain arrays and numbers, cheap to hand to another process."""
     needed = [
         "time_s",

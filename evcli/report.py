@@ -123,15 +123,21 @@ def run_folder_files(outcome: RunOutcome, plots: bool = True, pool=None) -> dict
     """Every file of a run folder: <method>.csv (written when the folder is, straight to disk),
     report.md, summary.json and (``plots``) the figures, which report.md embeds (drawn in
     ``pool`` if given)."""
-    files: dict = {f"{m}.csv": partial(_write_trace_of, outcome, m) for m in outcome.results}
     figures = {}
     if plots:
         from evcli.plots import run_figures
 
         figures = run_figures(outcome, pool)
-    files["report.md"] = report_markdown(outcome, list(figures))
+    return {**run_folder_text_files(outcome, list(figures)), **figures}
+
+
+def run_folder_text_files(outcome: RunOutcome, figures: list[str] = ()) -> dict:
+    """A run folder's files but the figures: the traces, report.md (embedding ``figures``, PNG
+    names drawn beside it) and summary.json."""
+    files: dict = {f"{m}.csv": partial(_write_trace_of, outcome, m) for m in outcome.results}
+    files["report.md"] = report_markdown(outcome, figures)
     files["summary.json"] = summary_json(outcome)
-    return {**files, **figures}
+    return files
 
 
 def _write_trace_of(outcome: RunOutcome, method: str, file) -> None:

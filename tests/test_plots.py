@@ -52,6 +52,14 @@ def test_batch_and_sweep_figures(tmp_path):
     assert result.exit_code == 0, result.output
     _check_png(batch / "consumption.png")
     assert "](consumption.png)" in (batch / "summary.md").read_text()
+    # each run's figures, drawn by whichever batch process was free, are `evsim run`'s
+    single = tmp_path / "single"
+    assert (
+        invoke("run", configs[1], "--cycle", "eudc", "--method", "backward", "--out", single, "--plots").exit_code == 0
+    )
+    for name in RUN_FIGURES:
+        assert (batch / "leaf2013-eudc" / name).read_bytes() == (single / name).read_bytes(), name
+        assert f"]({name})" in (batch / "leaf2013-eudc" / "report.md").read_text()
     sweep = tmp_path / "sweep"
     varies = ("body.mass_kg=1400:2000:4", "battery.capacity_kwh=18,23")
     result = invoke(*focus_sweep(*varies), "--out", sweep, "--plots")
@@ -70,7 +78,7 @@ def test_a_reused_figure_draws_the_same_png_as_a_new_one(focus):
     from evcli.runner import run_vehicle
 
     outcome = run_vehicle(focus, "focus", resolve_cycle("ece15"), ("backward", "forward"))
-    jobs = plots._run_jobs(outcome)
+    jobs = plots.run_figure_jobs(outcome)
     new = {}
     for name, job in jobs.items():
         plots._REUSABLE.clear()
