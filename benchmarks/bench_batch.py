@@ -1,5 +1,5 @@
-"""Wall time of `evsim batch configs/*.yaml` (udds, nedc, wltp) against the same runs as separate
-`evsim run` processes. Prints figures, asserts nothing.
+"""Wall time of `evsim batch configs/*.yaml` (udds, nedc, wltp), with and without its figures,
+against the same runs as separate `evsim run` processes. Prints figures, asserts nothing.
 
     python benchmarks/bench_batch.py
 """
@@ -23,10 +23,12 @@ def timed(command: list[str]) -> float:
 
 
 def main() -> None:
-    evsim = [sys.executable, "-m", "evcli.cli"]
+    evsim = [sys.executable, "-m", "evcli"]  # as the evsim script starts
     configs = sorted(str(p.relative_to(REPO)) for p in (REPO / "configs").glob("*.yaml"))
     with tempfile.TemporaryDirectory() as tmp:
         batch_s = min(timed([*evsim, "batch", *configs, "--out", f"{tmp}/batch-{i}", "--quiet"]) for i in range(2))
+        bare = [*evsim, "batch", *configs, "--quiet", "--no-plots"]
+        bare_s = min(timed([*bare, "--out", f"{tmp}/bare-{i}"]) for i in range(2))
         separate_s = 0.0
         for config in configs:
             for cycle in CYCLES:
@@ -36,6 +38,7 @@ def main() -> None:
     print(f"evsim batch, {len(configs)} configs x {len(CYCLES)} cycles ({runs} runs): {batch_s:6.2f} s wall")
     print(f"the same {runs} runs as separate evsim run processes:      {separate_s:6.2f} s in sum")
     print(f"speed-up: {separate_s / batch_s:.1f}x")
+    print(f"evsim batch --no-plots: {bare_s:6.2f} s wall: its {runs * 8 + 1} figures add {batch_s - bare_s:.2f} s")
 
 
 if __name__ == "__main__":
