@@ -330,6 +330,7 @@ def _finish_step(p, s, x, f, t, any_refused, k, dt_s, target_v, lower_v, upper_v
 
 @njit(**KERNEL)
 def _store_block(out, t, first):
+    """The block's totals ``t`` into rows ``first`` on of ``out`` (one row a vehicle)."""
     for j in range(BLOCK):
         for column in range(N_TOTALS):
             out[first + j, column] = t[column, j]
