@@ -20,7 +20,7 @@ from tabulate import tabulate
 
 from evcli import __version__
 from evcli.cycles import DriveCycle, resolve_cycle
-from evcli.drawing import draw_each
+from evcli.drawing import draw_each, ignore_interrupts
 from evcli.errors import ConfigError, EvsimError
 from evcli.output import BATCH_SCHEMA, write_files
 from evcli.report import run_folder_files, run_folder_text_files, summary_document
@@ -147,7 +147,8 @@ def run_batch(
             documents += _run_group(group, methods, staging, plots)[0]
             progress(len(group))
     else:
-        with ProcessPoolExecutor(max_workers=min(jobs, len(plans) if plots else len(groups))) as pool:
+        workers = min(jobs, len(plans) if plots else len(groups))
+        with ProcessPoolExecutor(max_workers=workers, initializer=ignore_interrupts) as pool:
             simulated = {pool.submit(_run_group, group, methods, staging, plots, False): group for group in groups}
             drawn = {}
             for future in as_completed(simulated):

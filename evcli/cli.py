@@ -407,6 +407,10 @@ def main() -> None:
     except KeyboardInterrupt:
         typer.echo("evsim: interrupted; no results were written", err=True)
         sys.exit(130)
+    except SystemExit as exit:
+        if exit.code == 130:  # typer's own answer to Ctrl-C (or SIGTERM) during a command
+            typer.echo("evsim: interrupted; no results were written", err=True)
+        raise
 
 
 if __name__ == "__main__":

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import signal
 import sys
 from concurrent.futures import Future, ProcessPoolExecutor
 from multiprocessing import get_context
@@ -29,8 +30,9 @@ def drawing_pool(import_matplotlib: bool = True) -> ProcessPoolExecutor | None:
         return pool
     if not sys.platform.startswith("linux") or (os.cpu_count() or 1) < 2 or multiprocessing.current_process().daemon:
         return None
-    initializer = _import_matplotlib if import_matplotlib else None
-    pool = ProcessPoolExecutor(max_workers=1, mp_context=get_context("fork"), initializer=initializer)
+    pool = ProcessPoolExecutor(
+        max_workers=1, mp_context=get_context("fork"), initializer=_start_worker, initargs=(import_matplotlib,)
+    )
     pool.submit(int)  # a pool forks its worker at its first job: now, so that it imports meanwhile
     return pool
 
@@ -82,6 +84,18 @@ def draw(job: tuple) -> bytes:
 def draw_each(jobs: list[tuple]) -> list[bytes]:
     """:func:`draw` of each job, in order, in this process."""
     return [draw(job) for job in jobs]
+
+
+def ignore_interrupts() -> None:
+    """A worker process's start: Ctrl-C is the main process's to handle (it ends the workers), so
+    a worker does not die of it with a traceback of its own."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _start_worker(import_matplotlib: bool) -> None:
+    ignore_interrupts()
+    if import_matplotlib:
+        _import_matplotlib()
 
 
 def _import_matplotlib() -> None:

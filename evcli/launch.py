@@ -24,5 +24,8 @@ def main() -> None:
         from evcli.cli import main as cli_main
 
         cli_main()
+    except KeyboardInterrupt:  # during the imports; cli.main handles it from then on
+        print("evsim: interrupted; no results were written", file=sys.stderr)
+        sys.exit(130)
     finally:
         drawing.discard_early()
