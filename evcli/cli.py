@@ -296,7 +296,8 @@ def sweep(
         ):
             pool = drawing_pool(import_matplotlib=not no_plots)  # it imports matplotlib meanwhile
             try:
-                done = run_sweep(plan, staging, traces, advance, plots=not no_plots, pool=pool)
+                notice = (lambda text: None) if quiet else (lambda text: typer.echo(f"evsim: note: {text}", err=True))
+                done = run_sweep(plan, staging, traces, advance, plots=not no_plots, pool=pool, notice=notice)
                 write_files(staging, done["files"])
             finally:
                 if pool is not None:

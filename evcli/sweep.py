@@ -237,10 +237,11 @@ def run_sweep(
     progress: Callable[[int], None] = lambda done: None,
     plots: bool = True,
     pool: ProcessPoolExecutor | None = None,
+    notice: Callable[[str], None] = lambda text: None,
 ) -> dict:
     """Simulate every valid variant in chunks; write sweep.csv, sweep.md, sweep.json (and traces).
     With a ``pool`` (``drawing.drawing_pool``), the figures are drawn there and sweep.csv is
-    formatted there and here at once."""
+    formatted there and here at once. ``notice`` is told of a wait the user should know about."""
     table = variant_table(plan.varies, plan.samples, plan.seed)
     count = len(next(iter(table.values())))
     valid, problems = validate_variants(plan.spec, table)
@@ -251,6 +252,11 @@ def run_sweep(
         (staging / "traces").mkdir()
     for method in plan.methods:
         chunk = CHUNK_VEHICLES[method]
+        if not keep_traces and len(good):
+            from evcli.engine.fused import kernel_cached
+
+            if not kernel_cached(method):
+                notice(f"compiling the {method} sweep kernel (once after an install: about half a minute)")
         parts: list[dict[str, np.ndarray]] = []
         for first in range(0, len(good), chunk):
             index = good[first : first + chunk]

@@ -155,3 +155,19 @@ def test_sweep_csv_shared_with_a_helper_process_is_the_same_file():
     for index, reason in problems:
         assert rows[index]["problem"] == reason and rows[index]["backward.consumption_kwh_per_100km"] == ""
     assert all(r["problem"] == "" for r, ok in zip(rows, valid, strict=True) if ok)
+
+
+def test_a_sweep_says_when_it_compiles_its_kernel(tmp_path, monkeypatch):
+    """The first sweep after an install compiles the fused kernel (half a minute): a note says so,
+    and only then; the kernel is cached once it ran."""
+    from evcli.engine import fused
+
+    args = [*focus_sweep("body.mass_kg=1500,1700"), "--out"]
+    assert invoke(*args, tmp_path / "a").exit_code == 0
+    assert fused.kernel_cached("backward")
+    assert "compiling" not in invoke(*args, tmp_path / "b").stderr
+    monkeypatch.setattr(fused, "kernel_cached", lambda method: False)
+    first = invoke(*args, tmp_path / "c")
+    assert first.exit_code == 0
+    note = "evsim: note: compiling the backward sweep kernel (once after an install: about half a minute)"
+    assert first.stderr == note + "\n"

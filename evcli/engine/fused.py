@@ -471,6 +471,16 @@ def fused_totals(method: str, vehicle: VehicleParams, grid: CycleGrid) -> dict[s
     return {name: out[:n, i].copy() for i, name in enumerate(summary.TOTALS)}
 
 
+def kernel_cached(method: str) -> bool:
+    """Whether ``method``'s kernel is in numba's cache for this source already; if not, its first
+    call compiles it (about 25 s forward, 16 s backward here) and caches it."""
+    kernel = _forward_kernel if method == "forward" else _backward_kernel
+    try:
+        return bool(kernel._cache._cache_file._load_index())  # numba's own index of cached builds
+    except (AttributeError, OSError):  # numba's internals moved: say nothing rather than guess
+        return True
+
+
 def fused_summary(method: str, vehicle: VehicleParams, grid: CycleGrid) -> dict[str, np.ndarray]:
     """Every summary figure of N vehicles with ``method``, as :func:`run.simulate` gives it."""
     return summary.summary_from_totals(fused_totals(method, vehicle, grid), vehicle, grid)
