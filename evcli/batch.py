@@ -149,7 +149,9 @@ def run_batch(
     else:
         workers = min(jobs, len(plans) if plots else len(groups))
         with ProcessPoolExecutor(max_workers=workers, initializer=ignore_interrupts) as pool:
-            simulated = {pool.submit(_run_group, group, methods, staging, plots, False): group for group in groups}
+            simulated = {
+                pool.submit(_run_group, group, methods, staging, plots, draw_here=False): group for group in groups
+            }
             drawn = {}
             for future in as_completed(simulated):
                 group_documents, figure_jobs = future.result()

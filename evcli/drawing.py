@@ -1,6 +1,6 @@
 """The process that draws figures: forked early, matplotlib imported there while evsim simulates.
 
-matplotlib costs 0.6 s to import and about 0.13 s of CPU a figure, and holds the GIL while it
+matplotlib costs 0.6 s to import and about 0.11 s of CPU a figure, and holds the GIL while it
 draws, so threads would not help. A forked process imports it on the other core while the caller
 simulates; when the jobs come it forks a helper, matplotlib already loaded, and the two draw half
 each. This module imports nothing heavy, so that the console script (``evcli.launch``) can fork
