@@ -79,6 +79,7 @@ def forward_steps(vehicle: VehicleParams, grid: CycleGrid, latch_step=None) -> S
     ac_budget_w = traction_ac_budget_w(vehicle)
     loss_coeffs = vehicle.motor_loss_coeffs()
     max_drive_w = vehicle.max_power_w * vehicle.transmission_efficiency
+    min_speed = np.full(n, motor.MIN_SPEED_FOR_POWER_LIMIT_RAD_S)
 
     # per-step records, touched once up front so that the loop's row writes stay cheap
     speed = np.zeros((steps + 1, n))
@@ -102,7 +103,7 @@ def forward_steps(vehicle: VehicleParams, grid: CycleGrid, latch_step=None) -> S
         else:
             resist_n = aero_n_per_v2 * v * v + rolling_flat_n
         # eqs. (9)-(10) carried to the wheel by eq. (11): min(T_max G eta / r, P_max eta / v)
-        drive_limit_n = motor.torque_limit_nm(v, max_drive_n, max_drive_w)
+        drive_limit_n = motor.torque_limit_nm(v, max_drive_n, max_drive_w, min_speed)
         if battery_binds:  # the battery's limit only ever lowers it (np.minimum is exact)
             battery_nm = motor.torque_for_electrical_power_nm(ac_budget_w, v * rad_s_per_mps, *loss_coeffs)
             drive_limit_n = np.minimum(drive_limit_n, np.maximum(battery_nm, zero) * drive_n_per_nm)
@@ -111,7 +112,7 @@ def forward_steps(vehicle: VehicleParams, grid: CycleGrid, latch_step=None) -> S
         # the power limits hold over the step: read them again at the mean speed the step is heading
         # for, predicted from the last step's acceleration
         mid_mps = v + a * half_dt_n
-        drive_n = motor.torque_limit_nm(mid_mps, np.maximum(u, zero) * drive_limit_n, max_drive_w)
+        drive_n = motor.torque_limit_nm(mid_mps, np.maximum(u, zero) * drive_limit_n, max_drive_w, min_speed)
         if battery_binds:
             battery_nm = motor.torque_for_electrical_power_nm(ac_budget_w, mid_mps * rad_s_per_mps, *loss_coeffs)
             drive_n = np.minimum(drive_n, np.maximum(battery_nm, zero) * drive_n_per_nm)

@@ -10,9 +10,11 @@ import numpy as np
 MIN_SPEED_FOR_POWER_LIMIT_RAD_S = 1e-6  # below this P_max / w is taken as unbounded
 
 
-def torque_limit_nm(speed_rad_s, max_torque_nm, max_power_w):
-    """Largest torque magnitude at a speed, paper eqs. (9)-(10): min(T_max, P_max / w)  [N m]."""
-    return np.minimum(max_torque_nm, max_power_w / np.maximum(speed_rad_s, MIN_SPEED_FOR_POWER_LIMIT_RAD_S))
+def torque_limit_nm(speed_rad_s, max_torque_nm, max_power_w, min_speed_rad_s=MIN_SPEED_FOR_POWER_LIMIT_RAD_S):
+    """Largest torque magnitude at a speed, paper eqs. (9)-(10): min(T_max, P_max / w)  [N m].
+    ``min_speed_rad_s`` may be given as an array of MIN_SPEED_FOR_POWER_LIMIT_RAD_S (the forward
+    loop does: numpy's array-array operations are faster than scalar-array ones)."""
+    return np.minimum(max_torque_nm, max_power_w / np.maximum(speed_rad_s, min_speed_rad_s))
 
 
 def loss_power_w(torque_nm, speed_rad_s, copper_loss_coeff, iron_loss_coeff, windage_loss_coeff, constant_loss_w):
