@@ -73,11 +73,15 @@ def sweep_process(method: str, count: int, tmp: str) -> tuple[float, float]:
     return wall, int(done.stderr.strip().splitlines()[-1]) / 1024
 
 
+def focus_on_udds(method: str, count: int):
+    """(``count`` Focus vehicles, the UDDS grid of ``method`` at the configured step)."""
+    spec = load_spec(REPO / "configs" / "focus.yaml")
+    return vehicle_params([spec] * count), cycle_grid(method, resolve_cycle("udds"), spec.simulation.time_step_s)
+
+
 def single_path_s(method: str, runs: int) -> float:
     """Time per vehicle through the single-run engine path  [s]."""
-    spec = load_spec(REPO / "configs" / "focus.yaml")
-    vehicle = vehicle_params([spec])
-    grid = cycle_grid(method, resolve_cycle("udds"), spec.simulation.time_step_s)
+    vehicle, grid = focus_on_udds(method, 1)
     start = time.perf_counter()
     for _ in range(runs):
         simulate(method, vehicle, grid, keep_traces=False)
@@ -88,9 +92,7 @@ def kernel_ns_per_step(method: str, count: int) -> float:
     """The fused kernel alone, ``count`` Focus variants on UDDS: ns per vehicle and step."""
     from evcli.engine.fused import fused_totals
 
-    spec = load_spec(REPO / "configs" / "focus.yaml")
-    vehicle = vehicle_params([spec] * count)
-    grid = cycle_grid(method, resolve_cycle("udds"), spec.simulation.time_step_s)
+    vehicle, grid = focus_on_udds(method, count)
     fused_totals(method, vehicle, grid)  # loaded (or compiled) and warmed
     start = time.perf_counter()
     fused_totals(method, vehicle, grid)

@@ -248,15 +248,15 @@ def run_sweep(
     base = spec_columns([plan.spec])
     good = np.flatnonzero(valid)
     results: dict[str, dict[str, np.ndarray]] = {}
+    fused = None
     if keep_traces:
         (staging / "traces").mkdir()
+    elif len(good):  # summaries only: the fused kernels, no trace held (numba imported only here)
+        from evcli.engine import fused
     for method in plan.methods:
         chunk = CHUNK_VEHICLES[method]
-        if not keep_traces and len(good):
-            from evcli.engine.fused import kernel_cached
-
-            if not kernel_cached(method):
-                notice(f"compiling the {method} sweep kernel (once after an install: about half a minute)")
+        if fused is not None and not fused.kernel_cached(method):
+            notice(f"compiling the {method} sweep kernel (once after an install: about half a minute)")
         parts: list[dict[str, np.ndarray]] = []
         for first in range(0, len(good), chunk):
             index = good[first : first + chunk]
@@ -271,10 +271,8 @@ def run_sweep(
                 if keep_traces:
                     result = simulate(method, vehicle, grid)
                     figures = result.summary
-                else:  # summaries only: the fused kernels, no trace held (numba imported only here)
-                    from evcli.engine.fused import fused_summary
-
-                    figures = fused_summary(method, vehicle, grid)
+                else:
+                    figures = fused.fused_summary(method, vehicle, grid)
                 for key, values in figures.items():
                     summary.setdefault(key, np.full(len(index), np.nan))[mine] = values
                 if keep_traces:

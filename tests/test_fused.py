@@ -24,6 +24,15 @@ STRESSED = {
 }
 
 
+def _assert_fused_equals_engines(method, vehicle, grid):
+    """Every summary figure of the fused kernel equals the numpy engine's, rtol 1e-9."""
+    reference = simulate(method, vehicle, grid, keep_traces=False).summary
+    fused = fused_summary(method, vehicle, grid)
+    assert list(fused) == list(reference)
+    for name, expected in reference.items():
+        np.testing.assert_allclose(fused[name], expected, rtol=1e-9, atol=1e-9, equal_nan=True, err_msg=name)
+
+
 @pytest.mark.parametrize("method", ["backward", "forward"])
 @pytest.mark.parametrize("cycle_name", ["udds", "us06", "hilly"])
 def test_fused_kernels_equal_the_engines(focus, method, cycle_name):
@@ -31,11 +40,7 @@ def test_fused_kernels_equal_the_engines(focus, method, cycle_name):
     cycle = hilly_cycle() if cycle_name == "hilly" else resolve_cycle(cycle_name)
     vehicle = vehicle_params(specs)
     grid = cycle_grid(method, cycle, focus.simulation.time_step_s)
-    reference = simulate(method, vehicle, grid, keep_traces=False).summary
-    fused = fused_summary(method, vehicle, grid)
-    assert list(fused) == list(reference)
-    for name, expected in reference.items():
-        np.testing.assert_allclose(fused[name], expected, rtol=1e-9, atol=1e-9, equal_nan=True, err_msg=name)
+    _assert_fused_equals_engines(method, vehicle, grid)
 
 
 @pytest.mark.parametrize("method", ["backward", "forward"])
@@ -46,10 +51,7 @@ def test_fused_kernels_over_several_blocks(focus, method):
     assert len(specs) > BLOCK and len(specs) % BLOCK
     vehicle = vehicle_params(specs)
     grid = cycle_grid(method, resolve_cycle("udds"), focus.simulation.time_step_s)
-    reference = simulate(method, vehicle, grid, keep_traces=False).summary
-    fused = fused_summary(method, vehicle, grid)
-    for name, expected in reference.items():
-        np.testing.assert_allclose(fused[name], expected, rtol=1e-9, atol=1e-9, equal_nan=True, err_msg=name)
+    _assert_fused_equals_engines(method, vehicle, grid)
 
 
 def test_the_stressed_vehicles_reach_their_limits(focus):

@@ -145,6 +145,8 @@ def test_sweep_csv_shared_with_a_helper_process_is_the_same_file():
     pool = drawing_pool(import_matplotlib=False)
     if pool is None:
         pytest.skip("no helper process on this platform")
+    # the pool's manager moves the first pieces into its call queue at once, where they can no longer
+    # be cancelled: the pool formats those, this process the rest
     try:
         shared = _sweep_csv(table, valid, problems, results, pool)
     finally:
