@@ -49,20 +49,12 @@ def write_files(folder: Path, files: dict) -> None:
     for name, content in files.items():
         if isinstance(content, Future):
             content = content.result()
-        if callable(content):
-            with open(folder / name, "w", encoding="utf-8", newline="\n") as f:
+        text = {} if isinstance(content, bytes) else {"encoding": "utf-8", "newline": "\n"}
+        with open(folder / name, "w" if text else "wb", **text) as f:
+            if callable(content):
                 content(f)
-                f.flush()
-                os.fsync(f.fileno())
-            continue
-        if isinstance(content, bytes):
-            with open(folder / name, "wb") as f:
+            else:
                 f.write(content)
-                f.flush()
-                os.fsync(f.fileno())
-            continue
-        with open(folder / name, "w", encoding="utf-8", newline="\n") as f:
-            f.write(content)
             f.flush()
             os.fsync(f.fileno())
 

@@ -36,7 +36,7 @@ from evcli.physics import road_load
 from evcli.physics.motor import MIN_SPEED_FOR_POWER_LIMIT_RAD_S
 from evcli.physics.powertrain import ROUNDING_REL, battery_limits_traction_each
 from evcli.physics.vehicle import VehicleParams
-from evcli.units import GRAVITY_MPS2, KMH_PER_MPS
+from evcli.units import GRAVITY_MPS2, KMH_PER_MPS, S_PER_H
 
 # columns of the parameter matrix: VehicleParams' fields in order (compile-time constants)
 _COLUMN = {f.name: i for i, f in enumerate(fields(VehicleParams))}
@@ -202,7 +202,7 @@ def _first_pass(f, p, s, x, j, dt_s):
     )
     current = f[F_CURRENT, j]
     s[S_FREE_AS, j] += current
-    unconstrained_soc = p[SOC0, j] - s[S_FREE_AS, j] * dt_s / (p[CAP_AH, j] * 3600.0)
+    unconstrained_soc = p[SOC0, j] - s[S_FREE_AS, j] * dt_s / (p[CAP_AH, j] * S_PER_H)
     before = s[S_REFUSED, j]
     # only a charging step can raise the SOC to a new refusal
     refused = max(before, max(unconstrained_soc - p[SOC_MAX, j], 0.0)) if current < 0.0 else before
@@ -215,7 +215,7 @@ def _first_pass(f, p, s, x, j, dt_s):
 def _redo_refused(f, p, s, x, j, dt_s):
     """Redo a step whose charge was refused with only the charge that keeps the SOC at the
     ceiling (the reflected SOC of ``trace._charge_limit_at_ceiling_w``)."""
-    accepted_a = f[F_CURRENT, j] + s[S_REFUSED_STEP, j] * p[CAP_AH, j] * 3600.0 / dt_s
+    accepted_a = f[F_CURRENT, j] + s[S_REFUSED_STEP, j] * p[CAP_AH, j] * S_PER_H / dt_s
     accepted_w = -(p[VOC, j] * accepted_a - p[R_OHM, j] * (accepted_a * accepted_a))
     limit_w = min(max(accepted_w, 0.0), p[MAX_CHG, j])
     _step(f, p, j, x[X_REQUEST, j], x[X_LIMIT_V, j], x[X_MEAN_V, j], s[S_CAN, j] > 0.0, limit_w, x[X_CHECK, j] > 0.0)
@@ -242,7 +242,7 @@ def _settle(t, f, p, s, x, j, k, dt_s, target_v, lower_v, upper_v):
     totals ``t``, the next row's tracking, and the SOC-floor latch (from the step the battery first
     reaches its floor on, it may no longer discharge)."""
     s[S_CHARGE_AS, j] += f[F_CURRENT, j]
-    soc = p[SOC0, j] - s[S_CHARGE_AS, j] * dt_s / (p[CAP_AH, j] * 3600.0)
+    soc = p[SOC0, j] - s[S_CHARGE_AS, j] * dt_s / (p[CAP_AH, j] * S_PER_H)
     before_m = s[S_DIST, j]
     distance_m = before_m + x[X_MEAN_V, j] * dt_s
     step_m = distance_m - before_m

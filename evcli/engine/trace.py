@@ -168,7 +168,7 @@ def _charge_limit_at_ceiling_w(flows: dict, soc: np.ndarray, vehicle: VehiclePar
     """
     refused = np.maximum.accumulate(np.maximum(soc - vehicle.soc_max_frac, 0.0), axis=0)
     refused_step = np.diff(refused, axis=0, prepend=0.0)
-    accepted_a = flows["battery_current_a"] + refused_step * vehicle.capacity_ah * 3600.0 / dt_s
+    accepted_a = flows["battery_current_a"] + refused_step * vehicle.capacity_ah * units.S_PER_H / dt_s
     accepted_w = -(vehicle.open_circuit_voltage_v * accepted_a - vehicle.internal_resistance_ohm * accepted_a**2)
     return np.where(
         refused_step > 0.0, np.clip(accepted_w, 0.0, vehicle.max_charge_power_w), vehicle.max_charge_power_w

@@ -6,6 +6,8 @@ gives one value and the paper no SOC curve).
 
 import numpy as np
 
+from evcli.units import S_PER_H
+
 
 def max_discharge_power_w(open_circuit_voltage_v, min_voltage_v, internal_resistance_ohm):
     """Largest terminal power at the minimum voltage, paper eq. (15): V_min (V_oc - V_min) / R  [W]."""
@@ -35,4 +37,4 @@ def resistive_loss_w(current_a_, internal_resistance_ohm):
 def soc_frac(initial_soc_frac, charge_used_as, capacity_ah):
     """State of charge by charge counting, paper eq. (17): (Ah_max - Ah_used) / Ah_max, offset by
     the initial SOC  [-]. ``charge_used_as`` is the charge drawn since the start [A s]."""
-    return initial_soc_frac - charge_used_as / (capacity_ah * 3600.0)
+    return initial_soc_frac - charge_used_as / (capacity_ah * S_PER_H)
