@@ -70,3 +70,8 @@ def run_one(spec: VehicleSpec, cycle: DriveCycle, method: str, keep_traces: bool
         method, vehicle_params([spec]), cycle_grid(method, cycle, spec.simulation.time_step_s), keep_traces
     )
     return result.summary_of(0), (result.trace_of(0) if keep_traces else None)
+
+
+def focus_run_for_golden(spec: VehicleSpec, cycle: DriveCycle, method: str):
+    """(summary, trace) of one vehicle as the goldens were frozen (``tests/goldens/freeze.py``)."""
+    return run_one(spec, cycle, method)
