@@ -18,8 +18,9 @@ import time
 from functools import partial
 from pathlib import Path
 
-from evcli.cycles import resolve_cycle
 from evcli.engine.params import vehicle_params
+
+from evcli.cycles import resolve_cycle
 from evcli.engine.run import cycle_grid, simulate
 from evcli.spec import load_spec
 

@@ -23,23 +23,3 @@ def epa_band_mps(schedule_speed_mps: np.ndarray, time_step_s: float) -> tuple[np
     lower = np.maximum(windows.min(axis=1) - EPA_TOLERANCE_MPS, 0.0)
     upper = windows.max(axis=1) + EPA_TOLERANCE_MPS
     return lower, upper
-
-
-def longest_run(mask: np.ndarray) -> np.ndarray:
-    """Length of the longest run of True down axis 0 of a (T, N) bool array  [samples], shape (N,)."""
-    mask = np.asarray(mask, dtype=bool)
-    best = np.zeros(mask.shape[1:], dtype=int)
-    run = np.zeros(mask.shape[1:], dtype=int)
-    if mask.shape[0] == 0 or not mask.any():
-        return best
-    # run length at each row: cumulative count minus the count at the last False
-    counts = np.cumsum(mask, axis=0)
-    last_false = np.maximum.accumulate(np.where(mask, 0, counts), axis=0)
-    run = counts - last_false
-    return run.max(axis=0)
-
-
-def epa_band_outside(speed_mps: np.ndarray, schedule_speed_mps: np.ndarray, time_step_s: float) -> np.ndarray:
-    """Where a driven trace (T, N) lies outside the EPA band of its schedule (T,): bool (T, N)."""
-    lower, upper = epa_band_mps(schedule_speed_mps, time_step_s)
-    return (speed_mps < lower[:, None]) | (speed_mps > upper[:, None])

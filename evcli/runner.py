@@ -7,9 +7,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from evcli.cycles import DriveCycle
-from evcli.drive_quality import epa_band_outside
-from evcli.engine.params import common_time_step_s, vehicle_params
-from evcli.engine.run import METHODS, BatchResult, cycle_grid, simulate
+from evcli.drive_quality import epa_band_mps
+from evcli.engine.assembly import assemble, kind_groups
+from evcli.engine.run import DEFAULT_EXECUTOR, METHODS, BatchResult, cycle_grid, simulate
 from evcli.engine.summary import SHORTFALL_TOLERANCE_N
 from evcli.spec import VehicleSpec
 
@@ -50,22 +50,29 @@ class RunOutcome:
         return not self.problems
 
 
-def run_vehicle(spec: VehicleSpec, config_label: str, cycle: DriveCycle, methods=METHODS) -> RunOutcome:
+def run_vehicle(
+    spec: VehicleSpec, config_label: str, cycle: DriveCycle, methods=METHODS, executor: str = DEFAULT_EXECUTOR
+) -> RunOutcome:
     """Simulate one vehicle over one cycle with each method and check the result's validity."""
-    return run_vehicles([spec], [config_label], cycle, methods)[0]
+    return run_vehicles([spec], [config_label], cycle, methods, executor)[0]
 
 
-def run_vehicles(specs, config_labels, cycle: DriveCycle, methods=METHODS) -> list[RunOutcome]:
-    """Simulate several vehicles over one cycle together, one batch per method (the engines'
-    batch dimension); each outcome is number for number that of its own ``run_vehicle``."""
-    vehicle = vehicle_params(specs)
-    time_step_s = common_time_step_s(specs)
-    results = {m: simulate(m, vehicle, cycle_grid(m, cycle, time_step_s)) for m in methods}
-    outcomes = []
-    for index, (spec, label) in enumerate(zip(specs, config_labels, strict=True)):
-        outcome = RunOutcome(spec, label, cycle, results, index)
-        outcome.problems = validity_problems(outcome)
-        outcomes.append(outcome)
+def run_vehicles(
+    specs, config_labels, cycle: DriveCycle, methods=METHODS, executor: str = DEFAULT_EXECUTOR
+) -> list[RunOutcome]:
+    """Simulate several vehicles over one cycle together, one batch per method and group of
+    shared kinds (the engines' batch dimension); each outcome is number for number that of its
+    own ``run_vehicle``."""
+    outcomes: list[RunOutcome | None] = [None] * len(specs)
+    for group in kind_groups(specs):
+        vehicle, driver, time_step_s = assemble([specs[i] for i in group])
+        results = {
+            m: simulate(m, vehicle, driver, cycle_grid(m, cycle, time_step_s), executor=executor) for m in methods
+        }
+        for position, index in enumerate(group):
+            outcome = RunOutcome(specs[index], config_labels[index], cycle, results, position)
+            outcome.problems = validity_problems(outcome)
+            outcomes[index] = outcome
     return outcomes
 
 
@@ -113,5 +120,7 @@ def limit_episodes(outcome: RunOutcome, method: str) -> list[Episode]:
     if method == "backward":
         return episodes(trace["force_shortfall_n"] > SHORTFALL_TOLERANCE_N, trace["time_s"], trace["force_shortfall_n"])
     grid = outcome.results[method].grid
-    outside = epa_band_outside(trace["speed_mps"][:, None], grid.speed_mps, grid.time_step_s)[:, 0]
+    low, high = epa_band_mps(grid.speed_mps, grid.time_step_s)
+    driven = len(trace["speed_mps"])  # the rows driven: all of them unless the SOC floor ended the drive
+    outside = (trace["speed_mps"] < low[:driven]) | (trace["speed_mps"] > high[:driven])
     return episodes(outside, trace["time_s"], np.abs(trace["speed_error_mps"]))

@@ -1,8 +1,10 @@
 """The vehicle spec: pydantic v2 models of a vehicle and its run settings, and ``load_spec``.
 
-Every field carries its unit in its name and has bounds and a description. Components are chosen
-by a ``kind:`` field so that other models (an efficiency-map motor, other drivers, coast-down
-road-load coefficients) can be added as new variants without breaking existing configs.
+Every field carries its unit in its name and has bounds and a description. The components that
+come in kinds (road load, transmission, motor, battery, driver) are discriminated unions on their
+``kind:`` field (``KINDS``): another model (an efficiency-map motor, a coast-down road load, an
+LQR driver) is one more member, and existing configs stay valid. A block without ``kind:`` takes
+its section's first kind.
 """
 
 from __future__ import annotations
@@ -12,10 +14,10 @@ import hashlib
 import json
 import reprlib
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any, Literal, Union
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag, ValidationError, model_validator
 
 from evcli.errors import ConfigError
 
@@ -148,21 +150,44 @@ class SimulationSpec(SpecModel):
     time_step_s: Positive = Field(le=1.0, description="Step of both engines; the target speed is interpolated")
 
 
+# the members of each section that comes in kinds, by kind; the first is the default kind
+KINDS: dict[str, dict[str, type[SpecModel]]] = {
+    "road_load": {"physical": PhysicalRoadLoadSpec},
+    "transmission": {"fixed_ratio": FixedRatioTransmissionSpec},
+    "motor": {"loss_constants": LossConstantsMotorSpec},
+    "battery": {"internal_resistance": InternalResistanceBatterySpec},
+    "driver": {"pid": PidDriverSpec},
+}
+KIND_SECTIONS = tuple(KINDS)
+
+
+def _kind_union(section: str):
+    """The annotation of a section with kinds: a union of its members, discriminated by ``kind``."""
+    members = KINDS[section]
+    default = next(iter(members))
+
+    def kind_of(value: Any) -> str:
+        return value.get("kind", default) if isinstance(value, dict) else getattr(value, "kind", default)
+
+    tagged = tuple(Annotated[model, Tag(kind)] for kind, model in members.items())
+    return Annotated[Union[tagged], Discriminator(kind_of)]  # noqa: UP007 (a tuple of members needs Union[...])
+
+
 class VehicleSpec(SpecModel):
     """A whole vehicle and its run settings, as written in a config YAML."""
 
     name: str = Field(min_length=1, description="Vehicle name shown in reports")
     description: str = Field(default="", description="Free text")
     body: BodySpec
-    road_load: PhysicalRoadLoadSpec
+    road_load: _kind_union("road_load")
     wheels: WheelSpec
-    transmission: FixedRatioTransmissionSpec
-    motor: LossConstantsMotorSpec
+    transmission: _kind_union("transmission")
+    motor: _kind_union("motor")
     regen: RegenSpec
     brakes: BrakeSpec
-    battery: InternalResistanceBatterySpec
+    battery: _kind_union("battery")
     auxiliaries: AuxiliarySpec
-    driver: PidDriverSpec
+    driver: _kind_union("driver")
     simulation: SimulationSpec
 
     def content_hash(self) -> str:
@@ -171,24 +196,52 @@ class VehicleSpec(SpecModel):
         return hashlib.sha256(canonical.encode()).hexdigest()
 
 
-def _model_at(path: tuple) -> type[BaseModel] | None:
-    """The spec model that holds the field at a pydantic error location, for "did you mean"."""
-    model: type[BaseModel] = VehicleSpec
-    for key in path:
+def section_model(section: str, kind: str | None = None) -> type[BaseModel]:
+    """The spec model of a section (of the given kind, for a section with kinds)."""
+    if section in KINDS:
+        members = KINDS[section]
+        return members[kind] if kind in members else next(iter(members.values()))
+    return VehicleSpec.model_fields[section].annotation
+
+
+def _strip_kind_tags(loc: tuple) -> tuple:
+    """A pydantic error location without the union tags it puts after a section with kinds
+    (``motor.loss_constants.max_torque_nm`` -> ``motor.max_torque_nm``); the kind, if any,
+    follows as a second value."""
+    if len(loc) >= 2 and loc[0] in KINDS and loc[1] in KINDS[loc[0]]:
+        return (loc[0], *loc[2:]), loc[1]
+    return loc, None
+
+
+def _model_at(path: tuple, kind: str | None = None) -> type[BaseModel] | None:
+    """The spec model that holds the field at a (tag-free) error location, for "did you mean"."""
+    if not path:
+        return VehicleSpec
+    if not isinstance(path[0], str) or path[0] not in VehicleSpec.model_fields:
+        return None
+    model = section_model(path[0], kind) if path[0] in KINDS else VehicleSpec.model_fields[path[0]].annotation
+    for key in path[1:]:
         field = model.model_fields.get(key) if isinstance(key, str) else None
         annotation = getattr(field, "annotation", None)
         if isinstance(annotation, type) and issubclass(annotation, BaseModel):
             model = annotation
         else:
             return None
-    return model
+    return model if isinstance(model, type) and issubclass(model, BaseModel) else None
 
 
 def _format_error(source: str, error: dict) -> str:
-    loc = tuple(error["loc"])
+    loc, kind = _strip_kind_tags(tuple(error["loc"]))
     where = ".".join(str(part) for part in loc) or "(top level)"
+    if error["type"] == "union_tag_invalid":
+        kinds = list(KINDS.get(loc[-1], {})) if loc else []
+        close = difflib.get_close_matches(str(error["ctx"]["tag"]), kinds, n=1)
+        hint = f"did you mean '{close[0]}'?" if close else f"expected one of {', '.join(kinds)}"
+        return f"{source}: {where}.kind: unknown kind '{error['ctx']['tag']}'; {hint}"
+    if error["type"] == "model_type" and kind is not None:
+        return f"{source}: {where}: expected a mapping of fields (got {_short_repr(error.get('input'))})"
     if error["type"] == "extra_forbidden":
-        parent = _model_at(loc[:-1])
+        parent = _model_at(loc[:-1], kind)
         hint = ""
         if parent is not None:
             close = difflib.get_close_matches(str(loc[-1]), list(parent.model_fields), n=1)

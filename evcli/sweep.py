@@ -27,15 +27,17 @@ from tabulate import tabulate
 
 from evcli import __version__
 from evcli.cycles import DriveCycle, finite_number, resolve_cycle
-from evcli.engine.params import params_from_columns, spec_columns
-from evcli.engine.run import cycle_grid, simulate
+from evcli.engine.assembly import driver_records, spec_columns, spec_kinds, vehicle_records
+from evcli.engine.executors import kernel_is_compiled
+from evcli.engine.run import DEFAULT_EXECUTOR, cycle_grid, simulate
 from evcli.errors import EvsimError
 from evcli.report import trace_csv
 from evcli.spec import VehicleSpec, _format_error, flatten_spec, load_spec
 
 SWEEP_SCHEMA = "evsim.sweep/1"
-# variants per engine call: bounds the memory (whole blocks of the fused kernels' 64 vehicles)
-CHUNK_VEHICLES = {"forward": 512, "backward": 20_480}
+COMPILE_NOTICE = "compiling the simulation kernel (once after an install or an update: a few seconds)"
+# variants per engine call: bounds the memory (summaries only: a few hundred bytes a variant)
+CHUNK_VEHICLES = {"forward": 2_048, "backward": 20_480}
 KEY_METRICS = [
     "net_battery_energy_kwh",
     "consumption_kwh_per_100km",
@@ -127,8 +129,9 @@ def parse_vary(text: str, spec: VehicleSpec) -> Vary:
     return vary
 
 
-def _section_model(section: str) -> type[BaseModel]:
-    return VehicleSpec.model_fields[section].annotation
+def _section_model(spec: VehicleSpec, section: str) -> type[BaseModel]:
+    """The model of a section of ``spec`` (its own kind, for a section with kinds)."""
+    return type(getattr(spec, section))
 
 
 def _check_each_value(vary: Vary, spec: VehicleSpec, where: str) -> None:
@@ -137,7 +140,7 @@ def _check_each_value(vary: Vary, spec: VehicleSpec, where: str) -> None:
     base = spec.model_dump()[section]
     for value in np.unique(vary.values):
         try:
-            _section_model(section).model_validate({**base, field: float(value)})
+            _section_model(spec, section).model_validate({**base, field: float(value)})
         except ValidationError as exc:
             for error in exc.errors():
                 if tuple(error["loc"]) == (field,):
@@ -179,7 +182,7 @@ def validate_variants(spec: VehicleSpec, table: dict[str, np.ndarray]) -> tuple[
         for c, combo in enumerate(combos):
             data = {**base[section], **{p.split(".", 1)[1]: float(x) for p, x in zip(paths, combo, strict=True)}}
             try:
-                _section_model(section).model_validate(data)
+                _section_model(spec, section).model_validate(data)
             except ValidationError as exc:
                 error = exc.errors()[0]
                 message = _format_error("x", {**error, "loc": (section, *error["loc"])}).split(": ", 1)[1]
@@ -238,6 +241,7 @@ def run_sweep(
     plots: bool = True,
     pool: ProcessPoolExecutor | None = None,
     notice: Callable[[str], None] = lambda text: None,
+    executor: str = DEFAULT_EXECUTOR,
 ) -> dict:
     """Simulate every valid variant in chunks; write sweep.csv, sweep.md, sweep.json (and traces).
     With a ``pool`` (``drawing.drawing_pool``), the figures are drawn there and sweep.csv is
@@ -248,15 +252,13 @@ def run_sweep(
     base = spec_columns([plan.spec])
     good = np.flatnonzero(valid)
     results: dict[str, dict[str, np.ndarray]] = {}
-    fused = None
+    kinds = spec_kinds(plan.spec)
     if keep_traces:
         (staging / "traces").mkdir()
-    elif len(good):  # summaries only: the fused kernels, no trace held (numba imported only here)
-        from evcli.engine import fused
+    if len(good) and executor == "compiled" and not kernel_is_compiled():
+        notice(COMPILE_NOTICE)
     for method in plan.methods:
         chunk = CHUNK_VEHICLES[method]
-        if fused is not None and not fused.kernel_cached(method):
-            notice(f"compiling the {method} sweep kernel (once after an install: about half a minute)")
         parts: list[dict[str, np.ndarray]] = []
         for first in range(0, len(good), chunk):
             index = good[first : first + chunk]
@@ -267,12 +269,10 @@ def run_sweep(
             for dt in steps:  # one loop per time step (a swept step runs as separate loops)
                 mine = columns["simulation.time_step_s"] == dt
                 sub = {k: v[mine] for k, v in columns.items()}
-                vehicle, grid = params_from_columns(sub), cycle_grid(method, plan.cycle, float(dt))
-                if keep_traces:
-                    result = simulate(method, vehicle, grid)
-                    figures = result.summary
-                else:
-                    figures = fused.fused_summary(method, vehicle, grid)
+                vehicle, driver = vehicle_records(sub, kinds), driver_records(sub, kinds)
+                grid = cycle_grid(method, plan.cycle, float(dt))
+                result = simulate(method, vehicle, driver, grid, keep_traces, executor)
+                figures = result.summary
                 for key, values in figures.items():
                     summary.setdefault(key, np.full(len(index), np.nan))[mine] = values
                 if keep_traces:

@@ -10,7 +10,7 @@ from typer.testing import CliRunner
 
 from evcli.cli import app
 from evcli.cycles import DriveCycle
-from evcli.engine.params import vehicle_params
+from evcli.engine.assembly import assemble
 from evcli.engine.run import cycle_grid, simulate
 from evcli.spec import VehicleSpec, load_spec
 
@@ -64,11 +64,10 @@ def hilly_cycle(time_step_s: float = 1.0) -> DriveCycle:
     return DriveCycle("hilly", time_s, speed_mps, grade_frac)
 
 
-def run_one(spec: VehicleSpec, cycle: DriveCycle, method: str, keep_traces: bool = True):
+def run_one(spec: VehicleSpec, cycle: DriveCycle, method: str, keep_traces: bool = True, executor: str = "compiled"):
     """(summary dict, trace columns or None) of one vehicle."""
-    result = simulate(
-        method, vehicle_params([spec]), cycle_grid(method, cycle, spec.simulation.time_step_s), keep_traces
-    )
+    vehicle, driver, time_step_s = assemble([spec])
+    result = simulate(method, vehicle, driver, cycle_grid(method, cycle, time_step_s), keep_traces, executor)
     return result.summary_of(0), (result.trace_of(0) if keep_traces else None)
 
 

@@ -41,6 +41,9 @@ UNCHANGED_BY_MASS = {  # backward: the schedule's speeds do not depend on the ma
     "first_shortfall_time_s",
     "soc_floor_time_s",
     "soc_floor_distance_km",
+    "range_at_soc_floor",  # the floor is not reached: the range is projected either way
+    "undriven_schedule_km",
+    "undriven_schedule_s",
 }
 ROUNDING_ONLY = {"ledger_residual_kwh", "ledger_residual_pct", "mechanical_residual_kwh"}
 DOWN_WITH_MASS = {"final_soc_pct", "range_km"}

@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from evcli.cycles import bundled_cycle_names, resolve_cycle
-from evcli.engine.params import vehicle_params
-from evcli.engine.run import cycle_grid, evaluation_chunk, simulate
+from evcli.engine.assembly import assemble
+from evcli.engine.run import cycle_grid, simulate
 from tests.conftest import constant_cycle, hilly_cycle, run_one, variant
 
 
@@ -62,22 +62,19 @@ def test_forward_converges_in_the_time_step(focus):
     assert abs(coarse - fine) < 0.005 * fine
 
 
-def _summaries(specs, cycle, method):
-    vehicle = vehicle_params(specs)
-    return simulate(
-        method, vehicle, cycle_grid(method, cycle, specs[0].simulation.time_step_s), keep_traces=False
-    ).summary
+def _summaries(specs, cycle, method, executor="compiled"):
+    vehicle, driver, time_step_s = assemble(specs)
+    return simulate(method, vehicle, driver, cycle_grid(method, cycle, time_step_s), False, executor).summary
 
 
+@pytest.mark.parametrize("executor", ["compiled", "numpy"])
 @pytest.mark.parametrize("method", ["backward", "forward"])
-def test_batch_of_identical_vehicles_equals_the_single_run(focus, method):
-    cycle = resolve_cycle("nedc")
-    single = _summaries([focus], cycle, method)
-    count = evaluation_chunk(cycle_grid(method, cycle, focus.simulation.time_step_s)) + 3  # two chunks
-    batch = _summaries([focus] * count, cycle, method)
+def test_batch_of_identical_vehicles_equals_the_single_run(focus, method, executor):
+    cycle = resolve_cycle("ece15")
+    single = _summaries([focus], cycle, method, executor)
+    batch = _summaries([focus] * 5, cycle, method, executor)
     for key, value in single.items():
-        atol = 1e-12 if "residual" in key else 1e-15  # residuals are rounding: summation order shows
-        np.testing.assert_allclose(batch[key], np.repeat(value, count), rtol=1e-12, atol=atol, err_msg=key)
+        assert np.array_equal(batch[key], np.repeat(value, 5), equal_nan=True), key
 
 
 @pytest.mark.parametrize("method", ["backward", "forward"])
@@ -108,18 +105,6 @@ def test_a_weak_vehicle_falls_short_and_says_so(focus):
 
 
 @pytest.mark.parametrize("method", ["backward", "forward"])
-def test_battery_at_its_soc_floor_stops_drawing_power(focus, method):
-    # 2 kWh from 80.7 % with a floor of 20 %: 1.2 kWh usable, less than WLTC 3b needs (~3.9 kWh)
-    small = variant(focus, **{"battery.capacity_kwh": 2.0})
-    s, trace = run_one(small, resolve_cycle("wltc"), method)
-    assert np.isfinite(s["soc_floor_time_s"])
-    after = trace["time_s"] > s["soc_floor_time_s"]
-    assert np.all(trace["motor_torque_nm"][after] <= 0.0)
-    assert np.all(trace["aux_power_w"][after] == 0.0)
-    assert trace["soc_pct"][after].min() > 19.0  # one step's charge below the floor at most
-
-
-@pytest.mark.parametrize("method", ["backward", "forward"])
 def test_a_full_battery_takes_no_charge_above_its_ceiling(focus, method):
     # 20 m/s down a 5 % slope regenerates ~9 kW: from 94 % the battery reaches its 95 % ceiling,
     # then it takes no more charge and the friction brakes hold the speed
@@ -134,17 +119,6 @@ def test_a_full_battery_takes_no_charge_above_its_ceiling(focus, method):
     assert np.all(trace["friction_brake_power_w"][after + 10 :] > 0.0)
     assert np.all(trace["friction_brake_power_w"][1 : after - 10] < 1e-6)  # before: regen took it all
     assert abs(s["ledger_residual_pct"]) < 1e-6
-
-
-def test_column_sums_are_in_time_order_for_any_batch_width():
-    from evcli.engine.summary import SEQUENTIAL_SUM_MIN_COLUMNS, column_sum
-
-    rng = np.random.default_rng(7)
-    column = rng.normal(size=(13_691, 1)) * 1e3
-    sequential = np.add.accumulate(column, axis=0)[-1, 0]
-    for width in (1, 2, SEQUENTIAL_SUM_MIN_COLUMNS - 1, SEQUENTIAL_SUM_MIN_COLUMNS, 32, 33):
-        wide = np.repeat(column, width, axis=1)
-        assert np.all(column_sum(wide) == sequential), width
 
 
 @pytest.mark.parametrize("method", ["backward", "forward"])

@@ -34,8 +34,9 @@ def test_motor_loss_eq7_at_a_given_point():
     # 0.12 * 1e4 + 0.01 * 300 + 1.2e-5 * 2.7e7 + 50 = 1200 + 3 + 324 + 50 = 1577 W
     assert motor.loss_power_w(100.0, 300.0, 0.12, 0.01, 1.2e-5, 50.0) == pytest.approx(1577.0)
     # eq. (8): P_in = T w + P_loss, motoring and generating
-    assert motor.electrical_power_w(100.0, 300.0, 0.12, 0.01, 1.2e-5, 50.0) == pytest.approx(30_000 + 1577)
-    assert motor.electrical_power_w(-100.0, 300.0, 0.12, 0.01, 1.2e-5, 50.0) == pytest.approx(-30_000 + 1577)
+    for torque_nm in (100.0, -100.0):
+        loss_w = motor.loss_power_w(torque_nm, 300.0, 0.12, 0.01, 1.2e-5, 50.0)
+        assert motor.electrical_power_w(torque_nm, 300.0, loss_w) == pytest.approx(torque_nm * 300.0 + 1577)
 
 
 # (torque, speed) pairs on the branch where power rises with torque, T >= -w / (2 k_c): beyond it
@@ -46,7 +47,7 @@ INVERTIBLE = [(t, w) for t in (-240.0, -50.0, 0.0, 10.0, 250.0) for w in (5.0, 3
 @pytest.mark.parametrize(("torque_nm", "speed_rad_s"), INVERTIBLE)
 def test_torque_for_electrical_power_inverts_eq8(torque_nm, speed_rad_s):
     coeffs = (0.12, 0.01, 1.2e-5, 20.0)
-    power_w = motor.electrical_power_w(torque_nm, speed_rad_s, *coeffs)
+    power_w = motor.electrical_power_w(torque_nm, speed_rad_s, motor.loss_power_w(torque_nm, speed_rad_s, *coeffs))
     assert motor.torque_for_electrical_power_nm(power_w, speed_rad_s, *coeffs) == pytest.approx(torque_nm, abs=1e-9)
 
 

@@ -7,7 +7,6 @@ import errno
 import json
 import math
 import os
-import signal
 import subprocess
 import sys
 import time
@@ -215,61 +214,44 @@ def test_a_steep_downhill_regenerates_no_more_than_the_battery_accepts(focus, me
 # ---------------------------------------------------------------- outputs
 
 
-def _twenty_uddss(folder):
-    """A cycle CSV of UDDS twenty times over (7.6 h): long enough to interrupt a run mid-way."""
-    udds = resolve_cycle("udds")
-    long_cycle = folder / "long.csv"
-    time_s = np.arange(0, 20 * 1369 + 1.0)
-    speed = np.interp(time_s % udds.duration_s, udds.time_s, udds.speed_mps * 3.6)
-    np.savetxt(long_cycle, np.column_stack([time_s, speed]), fmt="%.0f,%.3f", header="time_s,speed_kmh", comments="")
-    return long_cycle
+def _interrupted_run(signal_line: str, *args: str, **popen) -> subprocess.Popen:
+    """`evsim run` in a process that signals itself (``signal_line``, Python) as soon as the
+    simulation has returned and before anything is written: the signal comes at that moment
+    whatever the machine's speed."""
+    script = (
+        "import os, signal, evcli.cli as cli\n"
+        "simulate = cli.run_vehicle\n"
+        "def run_vehicle(*a, **k):\n"
+        "    outcome = simulate(*a, **k)\n"
+        f"    {signal_line}\n"
+        "    return outcome\n"
+        "cli.run_vehicle = run_vehicle\n"
+        "import sys; sys.argv = ['evsim', *sys.argv[1:]]\n"
+        "from evcli.launch import main; main()\n"
+    )
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    command = [sys.executable, "-c", script, "run", str(FOCUS_YAML), "--cycle", "ece15", *args]
+    return subprocess.Popen(command, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **popen)
 
 
 def test_sigterm_leaves_no_partial_output(tmp_path):
-    long_cycle = _twenty_uddss(tmp_path)
-    out = tmp_path / "out"
-    env = {**os.environ, "PYTHONPATH": str(REPO)}
-    process = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "evcli.cli",
-            "run",
-            str(FOCUS_YAML),
-            "--cycle",
-            str(long_cycle),
-            "--out",
-            str(out),
-            "--no-plots",
-        ],
-        env=env,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
-    time.sleep(3.0)  # well into the forward loop, before anything is written
-    process.send_signal(signal.SIGTERM)
-    _, stderr = process.communicate(timeout=60)
+    process = _interrupted_run("os.kill(os.getpid(), signal.SIGTERM)", "--out", str(tmp_path / "out"), "--no-plots")
+    _, stderr = process.communicate(timeout=120)
     assert process.returncode == 130, stderr  # 128 + SIGINT: unwound like Ctrl-C
-    assert list(tmp_path.iterdir()) == [long_cycle]  # no output folder, no staging folder
+    assert stderr == "evsim: interrupted; no results were written\n"
+    assert list(tmp_path.iterdir()) == []  # no output folder, no staging folder
 
 
 def test_ctrl_c_during_a_run_with_figures_is_one_line_and_leaves_nothing(tmp_path):
     """Ctrl-C reaches the whole process group: the drawing process ignores it and is ended by the
     main one, which says so in one line (no traceback from either) and exits 130."""
-    long_cycle = _twenty_uddss(tmp_path)
-    out = tmp_path / "out"
-    env = {**os.environ, "PYTHONPATH": str(REPO)}
-    command = [sys.executable, "-m", "evcli", "run", str(FOCUS_YAML), "--cycle", str(long_cycle), "--out", str(out)]
-    process = subprocess.Popen(
-        command, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True
+    process = _interrupted_run(
+        "os.killpg(os.getpgid(0), signal.SIGINT)", "--out", str(tmp_path / "out"), start_new_session=True
     )
-    time.sleep(3.0)  # well into the forward loop, the drawing process waiting
-    os.killpg(process.pid, signal.SIGINT)
-    _, stderr = process.communicate(timeout=60)
+    _, stderr = process.communicate(timeout=120)
     assert process.returncode == 130, stderr
     assert stderr == "evsim: interrupted; no results were written\n"
-    assert list(tmp_path.iterdir()) == [long_cycle]
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_an_unwritable_output_folder_is_a_clear_error(tmp_path):

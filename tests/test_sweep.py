@@ -160,16 +160,16 @@ def test_sweep_csv_shared_with_a_helper_process_is_the_same_file():
 
 
 def test_a_sweep_says_when_it_compiles_its_kernel(tmp_path, monkeypatch):
-    """The first sweep after an install compiles the fused kernel (half a minute): a note says so,
-    and only then; the kernel is cached once it ran."""
-    from evcli.engine import fused
+    """The first sweep after an install compiles the kernel (a few seconds): a note says so, and
+    only then; the kernel is cached once it ran."""
+    from evcli import sweep
+    from evcli.engine.executors import kernel_is_compiled
 
     args = [*focus_sweep("body.mass_kg=1500,1700"), "--out"]
     assert invoke(*args, tmp_path / "a").exit_code == 0
-    assert fused.kernel_cached("backward")
+    assert kernel_is_compiled()
     assert "compiling" not in invoke(*args, tmp_path / "b").stderr
-    monkeypatch.setattr(fused, "kernel_cached", lambda method: False)
+    monkeypatch.setattr(sweep, "kernel_is_compiled", lambda: False)
     first = invoke(*args, tmp_path / "c")
     assert first.exit_code == 0
-    note = "evsim: note: compiling the backward sweep kernel (once after an install: about half a minute)"
-    assert first.stderr == note + "\n"
+    assert first.stderr == f"evsim: note: {sweep.COMPILE_NOTICE}\n"

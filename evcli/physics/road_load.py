@@ -5,33 +5,39 @@ Positive forces resist forward motion (they are what the tractive force must ove
 
 import numpy as np
 
+from evcli.physics import jitable, select
 from evcli.units import GRAVITY_MPS2
 
 
+@jitable
 def aero_drag_force_n(speed_mps, air_density_kg_m3, drag_coefficient, frontal_area_m2):
     """Aerodynamic drag, paper eq. (18): F = 1/2 rho C_d A v|v|  [N]."""
     return 0.5 * air_density_kg_m3 * drag_coefficient * frontal_area_m2 * speed_mps * np.abs(speed_mps)
 
 
+@jitable
 def rolling_resistance_force_n(mass_kg, rolling_resistance_coefficient, grade_rad, moving):
     """Rolling resistance, paper eq. (19): F = m g C_r cos(theta)  [N].
 
-    ``moving`` (bool or array): at a standstill the tyre's resistance is a reaction that never
-    pushes the car backwards, so the force is zero there.
+    ``moving`` (bool): at a standstill the tyre's resistance is a reaction that never pushes the
+    car backwards, so the force is zero there.
     """
-    return np.where(moving, mass_kg * GRAVITY_MPS2 * rolling_resistance_coefficient * np.cos(grade_rad), 0.0)
+    return select(moving, mass_kg * GRAVITY_MPS2 * rolling_resistance_coefficient * np.cos(grade_rad), 0.0)
 
 
+@jitable
 def grade_force_n(mass_kg, grade_rad):
     """Grade (slope) resistance, paper eq. (20): F = m g sin(theta)  [N]."""
     return mass_kg * GRAVITY_MPS2 * np.sin(grade_rad)
 
 
+@jitable
 def inertia_force_n(equivalent_mass_kg, acceleration_mps2):
     """Inertial force, the m a term of paper eq. (21), with rotating inertia in the mass  [N]."""
     return equivalent_mass_kg * acceleration_mps2
 
 
+@jitable
 def grade_rad_from_frac(grade_frac):
     """Road angle from grade as rise/run (0.05 = 5 %)  [rad]."""
     return np.arctan(grade_frac)

@@ -1,0 +1,170 @@
+"""Vehicle specs -> component records: the one place spec units become SI, and the one place
+that knows the spec classes.
+
+Assembly works on *columns*: a mapping from each dotted spec path (as ``evsim validate`` prints
+it) to N values. A list of specs gives such columns, and so does a sweep (its base spec
+broadcast, with the varied paths replaced), without building N spec objects. Each component
+kind has one assembly case in ``ASSEMBLY``: it reads its section's columns and returns the
+record the physics of that kind reads. Vehicles of one batch share their kinds
+(:func:`kind_groups` splits a list of specs that do not).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+
+import numpy as np
+
+from evcli import units
+from evcli.engine.records import Vehicle, record
+from evcli.errors import SimulationError
+from evcli.physics import battery
+from evcli.physics.road_load import equivalent_mass_kg
+from evcli.spec import KIND_SECTIONS, VehicleSpec, flatten_spec
+
+Columns = Mapping[str, np.ndarray]
+
+
+def spec_columns(specs: Sequence[VehicleSpec]) -> dict[str, np.ndarray]:
+    """The dotted-path columns of N specs (numeric and boolean fields)."""
+    if not specs:
+        raise SimulationError("a batch needs at least one vehicle")
+    flat = [flatten_spec(s) for s in specs]
+    keys = [k for k, v in flat[0].items() if isinstance(v, bool | int | float)]
+    return {k: np.array([f[k] for f in flat]) for k in keys}
+
+
+def spec_kinds(spec: VehicleSpec) -> dict[str, str]:
+    """The kind of each component that has kinds, by section."""
+    return {section: getattr(spec, section).kind for section in KIND_SECTIONS}
+
+
+def kind_groups(specs: Sequence[VehicleSpec]) -> list[np.ndarray]:
+    """Indices of the specs that share all their kinds (and their time step), in first-seen order:
+    each group is one batch."""
+    groups: dict[tuple, list[int]] = {}
+    for index, spec in enumerate(specs):
+        key = (tuple(spec_kinds(spec).items()), spec.simulation.time_step_s)
+        groups.setdefault(key, []).append(index)
+    return [np.array(indices) for indices in groups.values()]
+
+
+def _col(columns: Columns, path: str) -> np.ndarray:
+    return np.asarray(columns[path], dtype=float)
+
+
+# --- one assembly case per component kind -----------------------------------------------------------
+
+
+def _physical_road_load(c: Columns) -> np.ndarray:
+    return record(
+        drag_coefficient=_col(c, "road_load.drag_coefficient"),
+        frontal_area_m2=_col(c, "road_load.frontal_area_m2"),
+        rolling_resistance_coefficient=_col(c, "road_load.rolling_resistance_coefficient"),
+        air_density_kg_m3=_col(c, "road_load.air_density_kg_m3"),
+    )
+
+
+def _fixed_ratio_transmission(c: Columns) -> np.ndarray:
+    return record(
+        gear_ratio=_col(c, "transmission.gear_ratio"),
+        efficiency=units.pct_to_frac(_col(c, "transmission.efficiency_pct")),
+    )
+
+
+def _loss_constants_motor(c: Columns) -> np.ndarray:
+    return record(
+        max_torque_nm=_col(c, "motor.max_torque_nm"),
+        max_power_w=_col(c, "motor.max_power_kw") * units.W_PER_KW,
+        copper_loss_coeff=_col(c, "motor.copper_loss_coeff_w_per_nm2"),
+        iron_loss_coeff=_col(c, "motor.iron_loss_coeff_w_per_rad_s"),
+        windage_loss_coeff=_col(c, "motor.windage_loss_coeff_w_per_rad3_s3"),
+        constant_loss_w=_col(c, "motor.constant_loss_w"),
+        inverter_efficiency=units.pct_to_frac(_col(c, "motor.inverter_efficiency_pct")),
+    )
+
+
+def _internal_resistance_battery(c: Columns) -> np.ndarray:
+    voc_v, r_ohm = _col(c, "battery.open_circuit_voltage_v"), _col(c, "battery.internal_resistance_ohm")
+    return record(
+        capacity_ah=_col(c, "battery.capacity_kwh") * units.W_PER_KW / voc_v,
+        open_circuit_voltage_v=voc_v,
+        internal_resistance_ohm=r_ohm,
+        max_discharge_power_w=battery.max_discharge_power_w(voc_v, _col(c, "battery.min_voltage_v"), r_ohm),
+        max_charge_power_w=_col(c, "battery.max_charge_power_kw") * units.W_PER_KW,
+        initial_soc_frac=units.pct_to_frac(_col(c, "battery.initial_soc_pct")),
+        soc_min_frac=units.pct_to_frac(_col(c, "battery.soc_min_pct")),
+        soc_max_frac=units.pct_to_frac(_col(c, "battery.soc_max_pct")),
+    )
+
+
+def _pid_driver(c: Columns) -> np.ndarray:
+    return record(
+        kp_per_mps=_col(c, "driver.kp_per_mps"),
+        ki_per_m=_col(c, "driver.ki_per_m"),
+        kd_s_per_m=_col(c, "driver.kd_s_per_m"),
+        feedforward=np.asarray(c["driver.feedforward"], dtype=bool).astype(float),
+    )
+
+
+ASSEMBLY: dict[str, dict[str, Callable[[Columns], np.ndarray]]] = {
+    "road_load": {"physical": _physical_road_load},
+    "transmission": {"fixed_ratio": _fixed_ratio_transmission},
+    "motor": {"loss_constants": _loss_constants_motor},
+    "battery": {"internal_resistance": _internal_resistance_battery},
+    "driver": {"pid": _pid_driver},
+}
+assert set(ASSEMBLY) == set(KIND_SECTIONS), "every section with kinds needs its assembly cases"
+
+
+def _assemble(section: str, kinds: Mapping[str, str], columns: Columns) -> np.ndarray:
+    return ASSEMBLY[section][kinds[section]](columns)
+
+
+def vehicle_records(columns: Columns, kinds: Mapping[str, str]) -> Vehicle:
+    """The component records of N vehicles of the given kinds from dotted-path columns."""
+    mass_kg = _col(columns, "body.mass_kg")
+    radius_m = _col(columns, "wheels.radius_m")
+    ratio = _col(columns, "transmission.gear_ratio")
+    return Vehicle(
+        body=record(
+            mass_kg=mass_kg,
+            equivalent_mass_kg=equivalent_mass_kg(
+                mass_kg, _col(columns, "wheels.inertia_kg_m2"), _col(columns, "motor.inertia_kg_m2"), ratio, radius_m
+            ),
+        ),
+        road_load=_assemble("road_load", kinds, columns),
+        wheels=record(radius_m=radius_m),
+        transmission=_assemble("transmission", kinds, columns),
+        motor=_assemble("motor", kinds, columns),
+        regen=record(
+            fade_zero_speed_mps=units.kmh_to_mps(_col(columns, "regen.fade_zero_speed_kmh")),
+            fade_full_speed_mps=units.kmh_to_mps(_col(columns, "regen.fade_full_speed_kmh")),
+        ),
+        brakes=record(max_force_n=mass_kg * _col(columns, "brakes.max_deceleration_mps2")),
+        battery=_assemble("battery", kinds, columns),
+        auxiliaries=record(power_w=_col(columns, "auxiliaries.power_w")),
+    )
+
+
+def driver_records(columns: Columns, kinds: Mapping[str, str]) -> np.ndarray:
+    """The driver records of N vehicles (the driver is not part of the vehicle)."""
+    return _assemble("driver", kinds, columns)
+
+
+def assemble(specs: Sequence[VehicleSpec]) -> tuple[Vehicle, np.ndarray, float]:
+    """(vehicle records, driver records, time step [s]) of N specs that share their kinds and
+    time step (see :func:`kind_groups`)."""
+    kinds = spec_kinds(specs[0]) if specs else {}
+    if any(spec_kinds(s) != kinds for s in specs):
+        raise SimulationError("vehicles of one batch must share their component kinds (see kind_groups)")
+    columns = spec_columns(specs)
+    return vehicle_records(columns, kinds), driver_records(columns, kinds), common_time_step_s(specs)
+
+
+def common_time_step_s(specs: Sequence[VehicleSpec]) -> float:
+    """The one time step of a batch; vehicles of one loop must share it."""
+    steps = {s.simulation.time_step_s for s in specs}
+    if len(steps) != 1:
+        raise SimulationError(f"vehicles of one batch must share simulation.time_step_s (got {sorted(steps)})")
+    return steps.pop()

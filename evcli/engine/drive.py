@@ -1,0 +1,57 @@
+"""The drive over a whole schedule: the step rule of a method taken step after step, each step's
+row added to the run's totals and, when a trace is kept, stored.
+
+:func:`drive` is itself jitable: the numpy executor calls it with one array per vehicle field (all
+N vehicles of a batch step together), the compiled executor calls it from a numba loop once per
+vehicle. One loop, two ways to run it (``executors.py``).
+"""
+
+from __future__ import annotations
+
+from evcli.engine.records import ScheduleStep
+from evcli.engine.step import backward_step, forward_step, initial_row, initial_state
+from evcli.engine.totals import add_step, initial_totals
+from evcli.physics import jitable
+
+# the columns of a schedule table, one row a step: ScheduleStep's fields in order
+SCHEDULE_COLUMNS = list(ScheduleStep._fields)
+
+
+@jitable
+def schedule_step(table, k):
+    """Step ``k`` of a schedule table (``SCHEDULE_COLUMNS``) as a ScheduleStep."""
+    return ScheduleStep(
+        table[k, 0], table[k, 1], table[k, 2], table[k, 3], table[k, 4], table[k, 5], table[k, 6], table[k, 7]
+    )
+
+
+@jitable
+def drive(forward, vehicle, driver, table, start, course_m, course_grade_frac, options, time_step_s, rows):
+    """Drive a schedule; return the run's totals (and fill ``rows`` if it has a row per grid row).
+
+    ``forward`` picks the step rule; ``table`` is the schedule, one row a step; ``start`` is
+    (start time [s], start speed [m/s], EPA band at row 0: low, high [m/s]); ``rows`` is
+    (steps + 1, columns[, N]) to keep the trace, or a single row to keep none.
+    """
+    start_time_s, start_speed_mps, band_low_mps, band_high_mps = start
+    state = initial_state(vehicle, start_speed_mps)
+    row = initial_row(vehicle, state, start_time_s, start_speed_mps)
+    keep = rows.shape[0] == table.shape[0] + 1
+    if keep:
+        for i in range(len(row)):
+            rows[0, i] = row[i]
+    totals = initial_totals(row, band_low_mps, band_high_mps)
+    for k in range(table.shape[0]):
+        schedule = schedule_step(table, k)
+        live = state.driving
+        if forward:
+            state, row = forward_step(
+                vehicle, driver, state, schedule, course_m, course_grade_frac, options, time_step_s
+            )
+        else:
+            state, row = backward_step(vehicle, state, schedule, time_step_s)
+        totals = add_step(totals, row, live, state.driving, k, schedule.band_low_mps, schedule.band_high_mps, vehicle)
+        if keep:
+            for i in range(len(row)):
+                rows[k + 1, i] = row[i]
+    return totals

@@ -1,0 +1,130 @@
+"""The two executors of :func:`drive.drive`: numpy, vectorised over the N vehicles of a batch, and
+compiled, numba running the same drive once per vehicle on every core.
+
+Both take a batch's component records and a :class:`Schedule`, and give the run's totals, shape
+(N, len(TOTALS)), and, when asked, its trace rows, shape (N, steps + 1, len(TRACE_COLUMNS)). They
+give the same numbers (the tests hold them to rtol 1e-12). The compiled executor is the default:
+a vehicle-step costs it tens of nanoseconds against tens of microseconds for numpy's per-call
+overhead on small batches; numpy is the reference, and needs no compiler.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from evcli.cycles import CycleGrid
+from evcli.drive_quality import epa_band_mps
+from evcli.engine.drive import SCHEDULE_COLUMNS, drive
+from evcli.engine.records import TRACE_COLUMNS, Vehicle, as_columns
+from evcli.engine.totals import TOTALS
+
+EXECUTORS = ("compiled", "numpy")
+
+
+@dataclass(frozen=True)
+class Schedule:
+    """A cycle on a grid as the drive reads it."""
+
+    table: np.ndarray  # (steps, SCHEDULE_COLUMNS)
+    start: tuple  # (start time [s], start speed [m/s], EPA band at row 0: low, high [m/s])
+    course_m: np.ndarray  # distance along the schedule at each grid row [m]
+    course_grade_frac: np.ndarray  # grade there [-]
+    has_grade: bool
+    time_step_s: float
+
+    @property
+    def steps(self) -> int:
+        return int(self.table.shape[0])
+
+
+def schedule_of(grid: CycleGrid) -> Schedule:
+    """Each step's schedule: its end time, start, end and mean speed, acceleration, mean grade and
+    the EPA band at its end (the band as ``drive_quality`` defines it)."""
+    speed, dt_s = grid.speed_mps, grid.time_step_s
+    low, high = epa_band_mps(speed, dt_s)
+    columns = {
+        "end_time_s": grid.time_s[1:],
+        "start_speed_mps": speed[:-1],
+        "end_speed_mps": speed[1:],
+        "mean_speed_mps": 0.5 * (speed[:-1] + speed[1:]),
+        "acceleration_mps2": (speed[1:] - speed[:-1]) / dt_s,
+        "grade_frac": 0.5 * (grid.grade_frac[:-1] + grid.grade_frac[1:]),
+        "band_low_mps": low[1:],
+        "band_high_mps": high[1:],
+    }
+    table = np.ascontiguousarray(np.column_stack([columns[name] for name in SCHEDULE_COLUMNS]))
+    start = (float(grid.time_s[0]), float(speed[0]), float(low[0]), float(high[0]))
+    return Schedule(
+        table,
+        start,
+        np.ascontiguousarray(grid.distance_m),
+        np.ascontiguousarray(grid.grade_frac),
+        bool(grid.cycle.has_grade),
+        float(dt_s),
+    )
+
+
+def run_numpy(method: str, vehicle: Vehicle, driver: np.ndarray, schedule: Schedule, keep_trace: bool):
+    """(totals (N, TOTALS), rows (N, steps + 1, TRACE_COLUMNS) or None) with numpy."""
+    n = len(vehicle.body)
+    columns = Vehicle(*(as_columns(r) for r in vehicle))
+    driver_columns = as_columns(driver)
+    options = (schedule.has_grade, bool(np.any(driver["feedforward"])))
+    rows = np.zeros((schedule.steps + 1, len(TRACE_COLUMNS), n) if keep_trace else (1, len(TRACE_COLUMNS), n))
+    totals = drive(
+        method == "forward",
+        columns,
+        driver_columns,
+        schedule.table,
+        schedule.start,
+        schedule.course_m,
+        schedule.course_grade_frac,
+        options,
+        schedule.time_step_s,
+        rows,
+    )
+    totals_out = np.column_stack([np.broadcast_to(np.asarray(value, dtype=float), (n,)) for value in totals])
+    return totals_out, (np.ascontiguousarray(rows.transpose(2, 0, 1)) if keep_trace else None)
+
+
+def run_compiled(method: str, vehicle: Vehicle, driver: np.ndarray, schedule: Schedule, keep_trace: bool):
+    """(totals (N, TOTALS), rows (N, steps + 1, TRACE_COLUMNS) or None) with numba."""
+    from evcli.engine.kernel import drive_each as kernel  # numba is imported only here
+
+    n = len(vehicle.body)
+    options = (schedule.has_grade, bool(np.any(driver["feedforward"])))
+    rows = np.zeros((n, schedule.steps + 1, len(TRACE_COLUMNS)) if keep_trace else (n, 1, len(TRACE_COLUMNS)))
+    totals = np.empty((n, len(TOTALS)))
+    kernel(
+        method == "forward",
+        *vehicle,
+        driver,
+        schedule.table,
+        schedule.start,
+        schedule.course_m,
+        schedule.course_grade_frac,
+        options,
+        schedule.time_step_s,
+        rows,
+        totals,
+    )
+    return totals, (rows if keep_trace else None)
+
+
+RUNNERS = {"numpy": run_numpy, "compiled": run_compiled}
+
+
+def run(executor: str, method: str, vehicle: Vehicle, driver: np.ndarray, schedule: Schedule, keep_trace: bool):
+    """Drive N vehicles over a schedule with ``executor``; see :func:`run_numpy`."""
+    return RUNNERS[executor](method, vehicle, driver, schedule, keep_trace)
+
+
+def kernel_is_compiled() -> bool:
+    """Whether the compiled kernel is in numba's cache for this model source already (a public
+    check: the cache folder, named by the model's source hash, holds numba's index files)."""
+    from evcli.engine.kernel_cache import kernel_cache_dir
+
+    folder = kernel_cache_dir()
+    return folder.is_dir() and any(folder.rglob("*.nbi"))

@@ -1,0 +1,249 @@
+"""The time step, written once: one rule per method, in named phases, over one step of the
+schedule, with the battery's state available to the next step.
+
+- **limits**: what the powertrain may give at the vehicle's speed, and what the battery may take
+  before its SOC passes the top of its window;
+- **request**: the wheel force asked, from the schedule (backward, eq. 21) or from the driver's
+  pedal (forward, eq. 1);
+- **integration** (forward only): the net force moves the vehicle (eq. 21 solved for a);
+- **force split**: the motor first, the friction brakes for the rest (eqs. 2, 9-12);
+- **flows**: every power from wheel to battery (eqs. 6-8, 13, 16);
+- **battery**: the charge drawn and the SOC (eq. 17); at the floor of the window the drive ends.
+
+The functions work on one value per vehicle: numpy arrays in the numpy executor, one vehicle's
+scalars in the compiled one (``executors.py``); both run this source.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from evcli import units
+from evcli.control.pid import pid_pedal
+from evcli.engine.records import Row, ScheduleStep, State
+from evcli.physics import battery, jitable, powertrain, road_load, select, transmission
+
+# --- phases shared by both methods ----------------------------------------------------------------
+
+
+@jitable
+def charge_limit_w(vehicle, state, time_step_s):
+    """Limits: the charging power the battery accepts this step, the smaller of its rating and
+    what keeps the SOC within the top of its window  [W, >= 0]."""
+    b = vehicle.battery
+    window_w = battery.charge_acceptance_w(
+        state.soc_frac, b.soc_max_frac, b.capacity_ah, b.open_circuit_voltage_v, b.internal_resistance_ohm, time_step_s
+    )
+    return np.minimum(window_w, b.max_charge_power_w)
+
+
+@jitable
+def road_loads_n(vehicle, speed_mps, grade_frac, moving):
+    """Request: the road loads of eqs. (18)-(20) at a speed and grade: (aero, rolling, grade)  [N]."""
+    r, mass_kg = vehicle.road_load, vehicle.body.mass_kg
+    grade_rad = road_load.grade_rad_from_frac(grade_frac)
+    aero_n = road_load.aero_drag_force_n(speed_mps, r.air_density_kg_m3, r.drag_coefficient, r.frontal_area_m2)
+    rolling_n = road_load.rolling_resistance_force_n(mass_kg, r.rolling_resistance_coefficient, grade_rad, moving)
+    grade_n = select(moving, road_load.grade_force_n(mass_kg, grade_rad), 0.0)
+    return aero_n, rolling_n, grade_n
+
+
+@jitable
+def schedule_request_n(vehicle, schedule):
+    """Request: the wheel force the schedule demands over a step, eq. (21), with its road loads
+    taken at the step's mean speed: (aero, rolling, grade, request)  [N]. At a standstill the
+    brakes hold the car and nothing is asked of the powertrain."""
+    moving = schedule.mean_speed_mps > 0.0
+    aero_n, rolling_n, grade_n = road_loads_n(vehicle, schedule.mean_speed_mps, schedule.grade_frac, moving)
+    inertia_n = road_load.inertia_force_n(vehicle.body.equivalent_mass_kg, schedule.acceleration_mps2)
+    request_n = select(moving, inertia_n + aero_n + rolling_n + grade_n, 0.0)
+    return aero_n, rolling_n, grade_n, request_n
+
+
+@jitable
+def feedforward_pedal_frac(vehicle, schedule):
+    """Request: the pedal that the schedule's own demand needs over a step (the backward
+    request as a pedal)  [-]."""
+    _, _, _, request_n = schedule_request_n(vehicle, schedule)
+    t = vehicle.transmission
+    wanted_nm = transmission.motor_torque_from_wheel_force_nm(
+        request_n, t.gear_ratio, vehicle.wheels.radius_m, t.efficiency
+    )
+    limit_nm = powertrain.traction_torque_limit_nm(vehicle, schedule.mean_speed_mps)
+    return powertrain.equivalent_pedal_frac(vehicle, request_n, wanted_nm, limit_nm)
+
+
+@jitable
+def settle_battery(vehicle, state, flows, time_step_s):
+    """Battery: (charge drawn [A s], SOC [-], still driving (1/0)) after a step, eq. (17). The
+    step that takes the SOC below the floor of its window is the last one driven."""
+    b = vehicle.battery
+    charge_used_as = state.charge_used_as + flows.battery_current_a * time_step_s
+    soc = battery.soc_frac(b.initial_soc_frac, charge_used_as, b.capacity_ah)
+    driving = select(soc < b.soc_min_frac, 0.0, state.driving)
+    return charge_used_as, soc, driving
+
+
+@jitable
+def trace_row(schedule, state, acceleration_mps2, grade_frac, pedal_frac, loads, inertia_n, flows):
+    """The trace row of a step: the state after it and every force and power over it."""
+    aero_n, rolling_n, grade_n = loads
+    return Row(
+        time_s=schedule.end_time_s,
+        target_speed_mps=schedule.end_speed_mps,
+        speed_mps=state.speed_mps,
+        speed_error_mps=schedule.end_speed_mps - state.speed_mps,
+        acceleration_mps2=acceleration_mps2,
+        distance_m=state.distance_m,
+        grade_pct=grade_frac * units.PCT_PER_FRAC,
+        pedal_command_frac=pedal_frac,
+        accelerator_pos_frac=np.maximum(pedal_frac, 0.0),
+        brake_pos_frac=np.maximum(-pedal_frac, 0.0),
+        aero_force_n=aero_n,
+        rolling_force_n=rolling_n,
+        grade_force_n=grade_n,
+        inertia_force_n=inertia_n,
+        tractive_force_n=flows.tractive_force_n,
+        force_shortfall_n=flows.force_shortfall_n,
+        wheel_power_w=flows.wheel_power_w,
+        motor_speed_rad_s=flows.motor_speed_rad_s,
+        motor_torque_nm=flows.motor_torque_nm,
+        motor_mech_power_w=flows.motor_mech_power_w,
+        motor_elec_power_w=flows.motor_elec_power_w,
+        motor_loss_w=flows.motor_loss_w,
+        inverter_loss_w=flows.inverter_loss_w,
+        transmission_loss_w=flows.transmission_loss_w,
+        friction_brake_power_w=flows.friction_brake_power_w,
+        regen_power_w=flows.regen_power_w,
+        aux_power_w=flows.aux_power_w,
+        battery_current_a=flows.battery_current_a,
+        battery_voltage_v=flows.battery_voltage_v,
+        battery_power_w=flows.battery_power_w,
+        battery_loss_w=flows.battery_loss_w,
+        battery_chemical_power_w=flows.battery_chemical_power_w,
+        soc_pct=state.soc_frac * units.PCT_PER_FRAC,
+    )
+
+
+@jitable
+def initial_state(vehicle, start_speed_mps):
+    """A vehicle at the start of a run: the schedule's first speed, full SOC as configured."""
+    zero = vehicle.body.mass_kg * 0.0  # one value per vehicle, in either executor
+    return State(
+        speed_mps=zero + start_speed_mps,
+        acceleration_mps2=zero,
+        distance_m=zero,
+        charge_used_as=zero,
+        soc_frac=zero + vehicle.battery.initial_soc_frac,
+        pid_integral_m=zero,
+        pid_previous_error_mps=zero,
+        driving=zero + 1.0,
+    )
+
+
+@jitable
+def initial_row(vehicle, state, start_time_s, target_speed_mps):
+    """Row 0 of a trace: the initial state; every force and power zero, the voltage at V_oc."""
+    zero = state.speed_mps * 0.0
+    return Row(
+        start_time_s + zero, target_speed_mps + zero, state.speed_mps, target_speed_mps - state.speed_mps,
+        zero, zero, zero, zero, zero, zero, zero, zero, zero, zero, zero, zero, zero, zero, zero, zero, zero,
+        zero, zero, zero, zero, zero, zero, zero, vehicle.battery.open_circuit_voltage_v + zero, zero, zero, zero,
+        state.soc_frac * units.PCT_PER_FRAC,
+    )  # fmt: skip
+
+
+# --- the two step rules ---------------------------------------------------------------------------
+
+
+@jitable
+def backward_step(vehicle, state, schedule: ScheduleStep, time_step_s):
+    """Backward (quasi-static): the schedule's speed sets the forces and the energy follows. The
+    step is taken at its mean speed with its mean acceleration, so the schedule's kinetic energy
+    is integrated exactly; a demand beyond the limits is booked as a shortfall (the speed stays
+    the schedule's). Returns (state after the step, its trace row)."""
+    # limits
+    accept_w = charge_limit_w(vehicle, state, time_step_s)
+    # request
+    mean_mps = schedule.mean_speed_mps
+    aero_n, rolling_n, grade_n, request_n = schedule_request_n(vehicle, schedule)
+    # force split (the limits read at the mean speed) and flows
+    split = powertrain.split_wheel_force(vehicle, request_n, mean_mps, mean_mps, accept_w)
+    flows = powertrain.powertrain_flows(vehicle, split, mean_mps)
+    # battery
+    charge_used_as, soc, driving = settle_battery(vehicle, state, flows, time_step_s)
+    after = State(
+        speed_mps=state.speed_mps * 0.0 + schedule.end_speed_mps,
+        acceleration_mps2=state.acceleration_mps2 * 0.0 + schedule.acceleration_mps2,
+        distance_m=state.distance_m + mean_mps * time_step_s,
+        charge_used_as=charge_used_as,
+        soc_frac=soc,
+        pid_integral_m=state.pid_integral_m,
+        pid_previous_error_mps=state.pid_previous_error_mps,
+        driving=driving,
+    )
+    pedal = powertrain.equivalent_pedal_frac(vehicle, request_n, split.wanted_torque_nm, split.traction_limit_nm)
+    inertia_n = road_load.inertia_force_n(vehicle.body.equivalent_mass_kg, schedule.acceleration_mps2)
+    loads = (aero_n, rolling_n, grade_n)
+    return after, trace_row(
+        schedule, after, schedule.acceleration_mps2, schedule.grade_frac, pedal, loads, inertia_n, flows
+    )
+
+
+@jitable
+def forward_step(vehicle, driver, state, schedule: ScheduleStep, course_m, course_grade_frac, options, time_step_s):
+    """Forward (closed loop): the driver works the pedal, the powertrain answers within its
+    limits and the speed follows from the net force. Returns (state after the step, its row).
+
+    ``course_m``/``course_grade_frac`` give the grade along the schedule's distance (the vehicle
+    meets the grade where it is, not where the schedule is); ``options`` is (the cycle has a
+    grade, some driver of the run uses feed-forward) as two bools.
+    """
+    has_grade, any_feedforward = options
+    v = state.speed_mps
+    half_dt_s = 0.5 * time_step_s
+    # request: the driver's pedal on the speed error (eq. 1), with feed-forward if configured
+    feedforward = feedforward_pedal_frac(vehicle, schedule) * driver.feedforward if any_feedforward else 0.0
+    error_mps = schedule.start_speed_mps - v
+    pedal, integral_m = pid_pedal(
+        driver, error_mps, state.pid_integral_m, state.pid_previous_error_mps, feedforward, time_step_s
+    )
+    grade_frac = np.interp(state.distance_m, course_m, course_grade_frac) if has_grade else v * 0.0
+    aero_n, rolling_n, grade_n = road_loads_n(vehicle, v, grade_frac, True)
+    # limits: traction at the current speed, read again at the mid-step speed predicted from the
+    # last step's acceleration (so the motor stays within P_max over the step); the charge acceptance
+    traction_nm = np.minimum(
+        np.maximum(pedal, 0.0) * powertrain.traction_torque_limit_nm(vehicle, v),
+        powertrain.traction_torque_limit_nm(vehicle, v + state.acceleration_mps2 * half_dt_s),
+    )
+    accept_w = charge_limit_w(vehicle, state, time_step_s)
+    t = vehicle.transmission
+    drive_n = transmission.wheel_force_from_motor_torque_n(
+        traction_nm, t.gear_ratio, vehicle.wheels.radius_m, t.efficiency
+    )
+    request_n = drive_n + np.minimum(pedal, 0.0) * vehicle.brakes.max_force_n
+    # integration: eq. (21) solved for a; a vehicle that would stop within the step is held there
+    acceleration = (request_n - (aero_n + rolling_n + grade_n)) * (1.0 / vehicle.body.equivalent_mass_kg)
+    v_next = v + acceleration * time_step_s
+    stops = v_next < 0.0
+    stop_m = v * v / (2.0 * np.maximum(-acceleration, 1e-12))
+    mean_mps = select(stops, stop_m / time_step_s, 0.5 * (v + v_next))
+    v_next = np.maximum(v_next, 0.0)
+    # force split (the limits read at the start speed) and flows
+    split = powertrain.split_wheel_force(vehicle, request_n, v, mean_mps, accept_w)
+    flows = powertrain.powertrain_flows(vehicle, split, mean_mps)
+    # battery
+    charge_used_as, soc, driving = settle_battery(vehicle, state, flows, time_step_s)
+    after = State(
+        speed_mps=v_next,
+        acceleration_mps2=acceleration,
+        distance_m=state.distance_m + mean_mps * time_step_s,
+        charge_used_as=charge_used_as,
+        soc_frac=soc,
+        pid_integral_m=integral_m,
+        pid_previous_error_mps=error_mps,
+        driving=driving,
+    )
+    inertia_n = road_load.inertia_force_n(vehicle.body.equivalent_mass_kg, acceleration)
+    loads = (aero_n, rolling_n, grade_n)
+    return after, trace_row(schedule, after, acceleration, grade_frac, pedal, loads, inertia_n, flows)
