@@ -38,8 +38,9 @@ COMPARISON_ROWS = [
     ("battery_loss_kwh", "Battery loss (I^2 R)", "kWh", 4),
     ("friction_brake_kwh", "Friction brakes", "kWh", 4),
     ("aux_energy_kwh", "Auxiliaries", "kWh", 4),
-    ("range_km", "Range over the usable SOC window", "km", 1),
+    ("range_km", "Range (see the basis below)", "km", 1),
 ]
+RANGE_BASIS = {0.0: "projected over the window", 1.0: "at the SOC floor"}
 
 LEDGER_ROWS = [
     ("wheel_energy_kwh", "Wheel energy (net, traction minus braking)"),
@@ -166,6 +167,7 @@ def report_markdown(outcome: RunOutcome, figures: list[str] = ()) -> str:
     if cycle.notes:
         lines += ["Notes on the input:", "", *[f"- {note}" for note in cycle.notes], ""]
     lines += _vehicle_section(outcome) + _cycle_section(outcome) + _comparison_section(outcome, methods)
+    lines += _soc_floor_section(outcome, methods)
     if "forward" in outcome.results:
         lines += _tracking_section(outcome)
     lines += _limits_section(outcome, methods) + _ledger_section(outcome, methods)
@@ -242,7 +244,37 @@ def _comparison_section(outcome: RunOutcome, methods: list[str]) -> list[str]:
             rel = diff / abs(back) * 100 if math.isfinite(back) and abs(back) > 1e-12 else float("nan")
             row += [_fmt(diff, decimals + 1), _fmt(rel, 2)]
         rows.append(row)
+    rows.append(["Range basis", "", *(RANGE_BASIS[outcome.summary(m)["range_at_soc_floor"]] for m in methods)])
     return ["## Backward and forward side by side", "", *_table(rows, headers)]
+
+
+def _soc_floor_section(outcome: RunOutcome, methods: list[str]) -> list[str]:
+    """When and where the battery reached its floor, and what of the schedule was left undriven."""
+    ended = [m for m in methods if outcome.summary(m)["range_at_soc_floor"] == 1.0]
+    if not ended:
+        return []
+    rows = []
+    for m in ended:
+        s = outcome.summary(m)
+        rows.append(
+            [
+                m,
+                f"{s['soc_floor_time_s']:.1f}",
+                f"{s['soc_floor_distance_km']:.3f}",
+                f"{s['undriven_schedule_km']:.3f}",
+                f"{s['undriven_schedule_s']:.1f}",
+            ]
+        )
+    headers = ["method", "at t [s]", "at distance [km]", "schedule left [km]", "schedule left [s]"]
+    return [
+        "## The drive ended at the SOC floor",
+        "",
+        f"The battery reached the floor of its window ({outcome.spec.battery.soc_min_pct:g} %): from then on the "
+        "vehicle has no traction, no auxiliaries and takes no charge. Every figure of this report covers what was "
+        "driven up to that moment, and the range is the distance at the floor.",
+        "",
+        *_table(rows, headers),
+    ]
 
 
 def _tracking_section(outcome: RunOutcome) -> list[str]:

@@ -97,7 +97,8 @@ def validity_problems(outcome: RunOutcome) -> list[str]:
         if not np.isnan(s["soc_floor_time_s"]):
             problems.append(
                 f"{method}: battery reached its SOC floor at t = {s['soc_floor_time_s']:.1f} s "
-                f"({s['soc_floor_distance_km']:.2f} km); the vehicle drew no more power after that"
+                f"({s['soc_floor_distance_km']:.2f} km) and the drive ended there, "
+                f"{s['undriven_schedule_km']:.2f} km of the schedule undriven"
             )
     return problems
 
