@@ -21,6 +21,7 @@ from tabulate import tabulate
 from evcli import __version__
 from evcli.cycles import DriveCycle, resolve_cycle
 from evcli.drawing import draw_each, ignore_interrupts
+from evcli.engine.run import DEFAULT_EXECUTOR
 from evcli.errors import ConfigError, EvsimError
 from evcli.output import BATCH_SCHEMA, write_files
 from evcli.report import run_folder_files, run_folder_text_files, summary_document
@@ -105,12 +106,17 @@ def _groups(plans: Sequence[PlannedRun]) -> list[list[PlannedRun]]:
 
 
 def _run_group(
-    group: list[PlannedRun], methods: tuple[str, ...], staging: Path, plots: bool, draw_here: bool = True
+    group: list[PlannedRun],
+    methods: tuple[str, ...],
+    staging: Path,
+    plots: bool,
+    draw_here: bool = True,
+    executor: str = DEFAULT_EXECUTOR,
 ) -> tuple[list[dict], list[tuple[str, dict]]]:
     """Simulate a group together and write its run folders. Returns their summary documents and,
     with ``plots`` but not ``draw_here``, each folder's figure jobs (name -> job, for
     ``drawing.draw``) to be drawn elsewhere; the folders' report.md embed them already."""
-    outcomes = run_vehicles([p.spec for p in group], [p.config_label for p in group], group[0].cycle, methods)
+    outcomes = run_vehicles([p.spec for p in group], [p.config_label for p in group], group[0].cycle, methods, executor)
     documents, figure_jobs = [], []
     for plan, outcome in zip(group, outcomes, strict=True):
         folder = staging / plan.folder
@@ -134,6 +140,7 @@ def run_batch(
     jobs: int,
     progress: Callable[[int], None] = lambda done: None,
     plots: bool = True,
+    executor: str = DEFAULT_EXECUTOR,
 ) -> list[dict]:
     """Run every planned run into ``staging``; returns the summary documents in plan order.
 
@@ -144,13 +151,13 @@ def run_batch(
     documents: list[dict] = []
     if jobs <= 1 or (len(groups) == 1 and not plots):
         for group in groups:
-            documents += _run_group(group, methods, staging, plots)[0]
+            documents += _run_group(group, methods, staging, plots, executor=executor)[0]
             progress(len(group))
     else:
         workers = min(jobs, len(plans) if plots else len(groups))
         with ProcessPoolExecutor(max_workers=workers, initializer=ignore_interrupts) as pool:
             simulated = {
-                pool.submit(_run_group, group, methods, staging, plots, draw_here=False): group for group in groups
+                pool.submit(_run_group, group, methods, staging, plots, False, executor): group for group in groups
             }
             drawn = {}
             for future in as_completed(simulated):

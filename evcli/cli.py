@@ -23,6 +23,7 @@ from evcli.batch import DEFAULT_CYCLES, batch_files, plan_batch, run_batch, summ
 from evcli.cycles import ALIASES, bundled_cycle_names, resolve_cycle
 from evcli.diff import diff_json, diff_markdown, diff_results, load_results
 from evcli.drawing import drawing_pool
+from evcli.engine.executors import kernel_is_compiled
 from evcli.errors import ConfigError, EvsimError
 from evcli.output import staged_folder, write_files, write_folder
 from evcli.report import run_folder_files
@@ -30,6 +31,7 @@ from evcli.resources import bundled_dir
 from evcli.runner import run_vehicle
 from evcli.spec import flatten_spec, load_spec, read_yaml, spec_from_mapping
 from evcli.sweep import (
+    COMPILE_NOTICE,
     SweepError,
     chunk_count,
     is_sweep,
@@ -65,6 +67,27 @@ ForceOption = Annotated[
     bool, typer.Option("--force", help="Replace an --out folder even if it does not hold evsim results.")
 ]
 NoPlotsOption = Annotated[bool, typer.Option("--no-plots", help="Write no figures (PNG) and embed none.")]
+
+
+class Executor(StrEnum):
+    compiled = "compiled"
+    numpy = "numpy"
+
+
+ExecutorOption = Annotated[
+    Executor,
+    typer.Option(
+        "--executor",
+        help="How the drive loop runs: compiled (numba, the default) or numpy (vectorised over the "
+        "vehicles; the reference, no compiler needed). Both give the same numbers.",
+    ),
+]
+
+
+def _note_compiling(executor: Executor, quiet: bool) -> None:
+    """Say so before the first run after an install (or an update) compiles the kernel."""
+    if executor is Executor.compiled and not quiet and not kernel_is_compiled():
+        typer.echo(f"evsim: note: {COMPILE_NOTICE}", err=True)
 
 
 def _note_replaced(folder: Path) -> None:
@@ -125,6 +148,7 @@ def run(
     ] = False,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="Print nothing but errors.")] = False,
     no_plots: NoPlotsOption = False,
+    executor: ExecutorOption = Executor.compiled,
 ) -> None:
     """Simulate one vehicle over one cycle; write forward.csv, backward.csv, report.md, summary.json
     and the figures (PNG, embedded in report.md).
@@ -140,7 +164,8 @@ def run(
         target = out if out is not None else Path("outputs") / f"{config_path.stem}-{drive_cycle.name}"
         pool = None if no_plots else drawing_pool()  # its processes import matplotlib meanwhile
         try:
-            outcome = run_vehicle(spec, config, drive_cycle, methods)
+            _note_compiling(executor, quiet)
+            outcome = run_vehicle(spec, config, drive_cycle, methods, executor.value)
             files = run_folder_files(outcome, plots=not no_plots, pool=pool)
             replaced = write_folder(target, files, force=force)  # the traces while figures are drawn
         finally:
@@ -196,6 +221,7 @@ def batch(
     ] = False,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar, no table; errors only.")] = False,
     no_plots: NoPlotsOption = False,
+    executor: ExecutorOption = Executor.compiled,
 ) -> None:
     """Run every config over every cycle into OUT/<config>-<cycle>/ (as 'evsim run' writes them),
     plus OUT/summary.md, OUT/summary.csv and OUT/batch.json (what 'evsim diff' reads).
@@ -209,7 +235,8 @@ def batch(
     try:
         plans = plan_batch(configs, names, resolve_config_path)
         with staged_folder(out, force) as (staging, replaced), _progress_bar(len(plans), quiet) as advance:
-            documents = run_batch(plans, methods, staging, jobs, advance, plots=not no_plots)
+            _note_compiling(executor, quiet)
+            documents = run_batch(plans, methods, staging, jobs, advance, plots=not no_plots, executor=executor.value)
             write_files(staging, batch_files(documents, plots=not no_plots))
     except EvsimError as exc:
         _fail(str(exc), exc.exit_code)
@@ -264,6 +291,7 @@ def sweep(
     force: ForceOption = False,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar, no summary; errors only.")] = False,
     no_plots: NoPlotsOption = False,
+    executor: ExecutorOption = Executor.compiled,
 ) -> None:
     """Run many variants of one vehicle through the vectorised engines; write sweep.csv (one row per
     variant: its values and every summary metric), sweep.md (spread, best and worst, sensitivity)
@@ -297,7 +325,16 @@ def sweep(
             pool = drawing_pool(import_matplotlib=not no_plots)  # it imports matplotlib meanwhile
             try:
                 notice = (lambda text: None) if quiet else (lambda text: typer.echo(f"evsim: note: {text}", err=True))
-                done = run_sweep(plan, staging, traces, advance, plots=not no_plots, pool=pool, notice=notice)
+                done = run_sweep(
+                    plan,
+                    staging,
+                    traces,
+                    advance,
+                    plots=not no_plots,
+                    pool=pool,
+                    notice=notice,
+                    executor=executor.value,
+                )
                 write_files(staging, done["files"])
             finally:
                 if pool is not None:

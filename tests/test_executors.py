@@ -37,7 +37,9 @@ def _both(specs, cycle, method, keep_traces=False):
 def _assert_same(reference, compiled, count):
     assert list(compiled.summary) == list(reference.summary)
     for name, expected in reference.summary.items():
-        np.testing.assert_allclose(compiled.summary[name], expected, rtol=RTOL, atol=1e-12, equal_nan=True, err_msg=name)
+        np.testing.assert_allclose(
+            compiled.summary[name], expected, rtol=RTOL, atol=1e-12, equal_nan=True, err_msg=name
+        )
     if reference.trace is not None:
         for index in range(count):
             expected_trace, got_trace = reference.trace_of(index), compiled.trace_of(index)

@@ -50,8 +50,10 @@ def test_a_weak_car_on_us06_stops_at_its_floor_and_never_recharges(focus, method
 
 def test_a_weak_car_on_us06_is_an_invalid_result_exit_1(focus, tmp_path):
     config = tmp_path / "weak.yaml"
-    text = FOCUS_YAML.read_text().replace("capacity_kwh: 23 ", "capacity_kwh: 2 ").replace(
-        "max_power_kw: 107 ", "max_power_kw: 30 "
+    text = (
+        FOCUS_YAML.read_text()
+        .replace("capacity_kwh: 23 ", "capacity_kwh: 2 ")
+        .replace("max_power_kw: 107 ", "max_power_kw: 30 ")
     )
     config.write_text(text)
     result = invoke("run", config, "--cycle", "us06", "--out", tmp_path / "out")

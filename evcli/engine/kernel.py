@@ -1,6 +1,7 @@
-"""The compiled executor's kernel: :func:`drive.drive` once per vehicle, vehicles spread over the
-cores. Importing this module imports numba; the first import after an install (or after an edit
-of the model) compiles the kernel, later ones load it from the cache (``kernel_cache.py``)."""
+"""The compiled executor's kernels: :func:`drive.drive` once per vehicle, in one thread (a few
+vehicles: `evsim run`, `evsim batch`) or spread over the cores (a sweep's thousands). Importing this
+module imports numba; a kernel's first call after an install (or after an edit of the model)
+compiles it, later calls load it from the cache (``kernel_cache.py``)."""
 
 from __future__ import annotations
 
@@ -10,14 +11,16 @@ from evcli.engine.drive import drive
 from evcli.engine.kernel_cache import kernel_cache_dir
 from evcli.engine.records import Vehicle
 
+PARALLEL_FROM_VEHICLES = 64  # fewer vehicles run in one thread: loading the parallel kernel costs 0.15 s more
+
 # numba's own work queue: fork-safe (GNU OpenMP is not, and `evsim batch` forks worker processes)
 numba.config.THREADING_LAYER = "workqueue"
 _previous_cache_dir = numba.config.CACHE_DIR
-numba.config.CACHE_DIR = str(kernel_cache_dir())  # read by numba when the decorator sets up the cache
+numba.config.CACHE_DIR = str(kernel_cache_dir())  # read by numba when a decorator sets up its cache
+OPTIONS = {"cache": True, "error_model": "numpy", "nogil": True}
 
 
-@numba.njit(parallel=True, cache=True, error_model="numpy", nogil=True)
-def drive_each(
+def _drive_each(
     forward, body, road, wheels, trans, motor, regen, brakes, battery, aux, driver, table, start, course_m,
     course_grade_frac, options, time_step_s, rows, totals_out,
 ):  # fmt: skip
@@ -32,4 +35,12 @@ def drive_each(
             totals_out[j, i] = totals[i]
 
 
+drive_each_serial = numba.njit(**OPTIONS)(_drive_each)  # prange is a plain range here
+drive_each_parallel = numba.njit(parallel=True, **OPTIONS)(_drive_each)
 numba.config.CACHE_DIR = _previous_cache_dir
+
+
+def drive_each(*args) -> None:
+    """The kernel for the batch's size (the vehicle count is the records' length)."""
+    kernel = drive_each_parallel if len(args[1]) >= PARALLEL_FROM_VEHICLES else drive_each_serial
+    kernel(*args)
