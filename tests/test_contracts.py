@@ -89,10 +89,10 @@ def test_road_load_signs(section, kind):
     r = v.road_load
     aero_n = road_load.aero_drag_force_n(SPEEDS_MPS, r.air_density_kg_m3, r.drag_coefficient, r.frontal_area_m2)
     assert aero_n[0] == 0.0 and np.all(np.diff(aero_n) > 0.0)  # resists, rising with speed
-    uphill, downhill = road_load.grade_rad_from_frac(0.08), road_load.grade_rad_from_frac(-0.08)
-    assert road_load.grade_force_n(mass_kg, uphill) > 0.0 > road_load.grade_force_n(mass_kg, downhill)
-    assert road_load.rolling_resistance_force_n(mass_kg, r.rolling_resistance_coefficient, uphill, False) == 0.0
-    assert road_load.rolling_resistance_force_n(mass_kg, r.rolling_resistance_coefficient, uphill, True) > 0.0
+    (cos_up, sin_up), (_, sin_down) = road_load.grade_cos_sin(0.08), road_load.grade_cos_sin(-0.08)
+    assert road_load.grade_force_n(mass_kg, sin_up) > 0.0 > road_load.grade_force_n(mass_kg, sin_down)
+    assert road_load.rolling_resistance_force_n(mass_kg, r.rolling_resistance_coefficient, cos_up, False) == 0.0
+    assert road_load.rolling_resistance_force_n(mass_kg, r.rolling_resistance_coefficient, cos_up, True) > 0.0
 
 
 @pytest.mark.parametrize(("section", "kind"), [c for c in KIND_CASES if c.values[0] == "battery"])

@@ -16,11 +16,14 @@ def test_aero_drag_eq18():
 
 def test_rolling_and_grade_eq19_eq20():
     theta = math.atan(0.05)
-    assert road_load.rolling_resistance_force_n(1700.0, 0.013, theta, True) == pytest.approx(
+    cos_grade, sin_grade = road_load.grade_cos_sin(0.05)
+    assert (cos_grade, sin_grade) == pytest.approx((math.cos(theta), math.sin(theta)), rel=1e-15)
+    assert road_load.grade_cos_sin(0.0) == (1.0, 0.0)  # a flat road exactly
+    assert road_load.rolling_resistance_force_n(1700.0, 0.013, cos_grade, True) == pytest.approx(
         1700 * GRAVITY_MPS2 * 0.013 * math.cos(theta)
     )
-    assert road_load.rolling_resistance_force_n(1700.0, 0.013, theta, False) == 0.0
-    assert road_load.grade_force_n(1700.0, theta) == pytest.approx(1700 * GRAVITY_MPS2 * math.sin(theta))
+    assert road_load.rolling_resistance_force_n(1700.0, 0.013, cos_grade, False) == 0.0
+    assert road_load.grade_force_n(1700.0, sin_grade) == pytest.approx(1700 * GRAVITY_MPS2 * math.sin(theta))
 
 
 def test_equivalent_mass_adds_reflected_inertia():

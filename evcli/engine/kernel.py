@@ -1,7 +1,7 @@
 """The compiled executor's kernels: :func:`drive.drive` once per vehicle, in one thread (a few
-vehicles: `evsim run`, `evsim batch`) or spread over the cores (a sweep's thousands). Importing this
-module imports numba; a kernel's first call after an install (or after an edit of the model)
-compiles it, later calls load it from the cache (``kernel_cache.py``)."""
+vehicles: `evsim run`, `evsim batch`) or with the vehicles spread over the cores (a sweep's
+thousands). Importing this module imports numba; a kernel's first call after an install (or after
+an edit of the model) compiles it, later calls load it from the cache (``kernel_cache.py``)."""
 
 from __future__ import annotations
 
@@ -20,23 +20,49 @@ numba.config.CACHE_DIR = str(kernel_cache_dir())  # read by numba when a decorat
 OPTIONS = {"cache": True, "error_model": "numpy", "nogil": True}
 
 
-def _drive_each(
-    forward, body, road, wheels, trans, motor, regen, brakes, battery, aux, driver, table, start, course_m,
+@numba.njit(**OPTIONS)
+def drive_one(
+    forward, j, body, road, wheels, trans, motor, regen, brakes, battery, aux, driver, table, start_values,
+    course_m, course_grade_frac, options, time_step_s, rows, totals_out,
+):  # fmt: skip
+    """:func:`drive.drive` for vehicle j (its records' entry j, its rows ``rows[j]``), its totals
+    into ``totals_out[j]``."""
+    vehicle = Vehicle(body[j], road[j], wheels[j], trans[j], motor[j], regen[j], brakes[j], battery[j], aux[j])
+    totals = drive(
+        forward, vehicle, driver[j], table, start_values, course_m, course_grade_frac, options, time_step_s, rows[j]
+    )
+    for i in range(len(totals)):
+        totals_out[j, i] = totals[i]
+
+
+# two kernels of their own names (numba's cache tells builds apart by name and signature, not by
+# the parallel flag): one thread for a few vehicles, every core for many
+@numba.njit(**OPTIONS)
+def drive_each_serial(
+    forward, body, road, wheels, trans, motor, regen, brakes, battery, aux, driver, table, start_values, course_m,
     course_grade_frac, options, time_step_s, rows, totals_out,
 ):  # fmt: skip
-    """:func:`drive.drive` for each vehicle j (its records' entry j, its rows ``rows[j]``), its
-    totals into ``totals_out[j]``."""
+    """:func:`drive_one` for every vehicle, in this thread."""
+    for j in range(body.shape[0]):
+        drive_one(
+            forward, j, body, road, wheels, trans, motor, regen, brakes, battery, aux, driver, table, start_values,
+            course_m, course_grade_frac, options, time_step_s, rows, totals_out,
+        )  # fmt: skip
+
+
+@numba.njit(parallel=True, **OPTIONS)
+def drive_each_parallel(
+    forward, body, road, wheels, trans, motor, regen, brakes, battery, aux, driver, table, start_values, course_m,
+    course_grade_frac, options, time_step_s, rows, totals_out,
+):  # fmt: skip
+    """:func:`drive_one` for every vehicle, the vehicles spread over the cores."""
     for j in numba.prange(body.shape[0]):
-        vehicle = Vehicle(body[j], road[j], wheels[j], trans[j], motor[j], regen[j], brakes[j], battery[j], aux[j])
-        totals = drive(
-            forward, vehicle, driver[j], table, start, course_m, course_grade_frac, options, time_step_s, rows[j]
-        )
-        for i in range(len(totals)):
-            totals_out[j, i] = totals[i]
+        drive_one(
+            forward, j, body, road, wheels, trans, motor, regen, brakes, battery, aux, driver, table, start_values,
+            course_m, course_grade_frac, options, time_step_s, rows, totals_out,
+        )  # fmt: skip
 
 
-drive_each_serial = numba.njit(**OPTIONS)(_drive_each)  # prange is a plain range here
-drive_each_parallel = numba.njit(parallel=True, **OPTIONS)(_drive_each)
 numba.config.CACHE_DIR = _previous_cache_dir
 
 

@@ -16,19 +16,19 @@ def aero_drag_force_n(speed_mps, air_density_kg_m3, drag_coefficient, frontal_ar
 
 
 @jitable
-def rolling_resistance_force_n(mass_kg, rolling_resistance_coefficient, grade_rad, moving):
-    """Rolling resistance, paper eq. (19): F = m g C_r cos(theta)  [N].
+def rolling_resistance_force_n(mass_kg, rolling_resistance_coefficient, cos_grade, moving):
+    """Rolling resistance, paper eq. (19): F = m g C_r cos(theta)  [N], given cos(theta).
 
     ``moving`` (bool): at a standstill the tyre's resistance is a reaction that never pushes the
     car backwards, so the force is zero there.
     """
-    return select(moving, mass_kg * GRAVITY_MPS2 * rolling_resistance_coefficient * np.cos(grade_rad), 0.0)
+    return select(moving, mass_kg * GRAVITY_MPS2 * rolling_resistance_coefficient * cos_grade, 0.0)
 
 
 @jitable
-def grade_force_n(mass_kg, grade_rad):
-    """Grade (slope) resistance, paper eq. (20): F = m g sin(theta)  [N]."""
-    return mass_kg * GRAVITY_MPS2 * np.sin(grade_rad)
+def grade_force_n(mass_kg, sin_grade):
+    """Grade (slope) resistance, paper eq. (20): F = m g sin(theta)  [N], given sin(theta)."""
+    return mass_kg * GRAVITY_MPS2 * sin_grade
 
 
 @jitable
@@ -38,9 +38,11 @@ def inertia_force_n(equivalent_mass_kg, acceleration_mps2):
 
 
 @jitable
-def grade_rad_from_frac(grade_frac):
-    """Road angle from grade as rise/run (0.05 = 5 %)  [rad]."""
-    return np.arctan(grade_frac)
+def grade_cos_sin(grade_frac):
+    """(cos theta, sin theta) of the road angle theta = arctan(grade), grade as rise/run (0.05 =
+    5 %)  [-]: 1 / sqrt(1 + g^2) and g / sqrt(1 + g^2), the same values without trigonometry."""
+    hypotenuse = np.sqrt(1.0 + grade_frac * grade_frac)
+    return 1.0 / hypotenuse, grade_frac / hypotenuse
 
 
 def equivalent_mass_kg(mass_kg, wheel_inertia_kg_m2, motor_inertia_kg_m2, gear_ratio, wheel_radius_m):
