@@ -1,85 +1,155 @@
-"""Speed of evsim's engines on this machine: prints figures, asserts nothing.
+"""Speed of evsim on this machine, against an earlier version in the same run: prints figures,
+asserts nothing.
 
-    python benchmarks/bench.py            # all figures
-    python benchmarks/bench.py --quick    # fewer repeats
+    python benchmarks/bench.py                      # this tree only
+    python benchmarks/bench.py --against 3417c41    # and an earlier commit, side by side
+    python benchmarks/bench.py --quick              # fewer repeats, smaller sweeps
 
-Figures: backward UDDS run, forward UDDS run at the default step, a forward batch of 1,000
-vehicles (per vehicle), and the whole-process time of `evsim run configs/focus.yaml --cycle udds`.
+Figures (Focus on UDDS):
+- the engine call for one vehicle, backward and forward at the config's 0.1 s, with traces kept
+  (as `evsim run` calls it), for each executor;
+- whole processes, the median of several runs with their peak memory: `evsim run
+  configs/focus.yaml --cycle udds --no-plots`; a 10,000-variant forward sweep and a
+  100,000-variant backward sweep (mass x drag x capacity, summaries only, no figures);
+- the first `evsim run` and the first sweep after an install (an empty kernel cache), which
+  compile the kernels.
+
+An earlier commit is checked out into a temporary git worktree and run from there with the
+same Python and packages (its numba cache is warmed first).
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import statistics
 import subprocess
 import sys
 import tempfile
 import time
-from functools import partial
 from pathlib import Path
 
-from evcli.engine.params import vehicle_params
+REPO = Path(__file__).resolve().parents[1]
+TIME = "/usr/bin/time"  # GNU time: a finished process's wall time and peak memory
 
+# the engine call of one vehicle, in a fresh process of the tree at sys.argv[1]
+ENGINE_CALL = """
+import sys, time
+sys.path.insert(0, sys.argv[1])
 from evcli.cycles import resolve_cycle
 from evcli.engine.run import cycle_grid, simulate
 from evcli.spec import load_spec
+spec = load_spec(sys.argv[1] + "/configs/focus.yaml")
+try:
+    from evcli.engine.assembly import assemble
+    vehicle, driver, dt = assemble([spec])
+    call = lambda m, g, ex: simulate(m, vehicle, driver, g, True, ex)
+    executors = sys.argv[2].split(",")
+except ImportError:  # before the one-step rewrite: one numpy engine per method
+    from evcli.engine.params import vehicle_params
+    vehicle, dt = vehicle_params([spec]), spec.simulation.time_step_s
+    call = lambda m, g, ex: simulate(m, vehicle, g)
+    executors = ["numpy"]
+for method in ("backward", "forward"):
+    grid = cycle_grid(method, resolve_cycle("udds"), dt)
+    for executor in executors:
+        call(method, grid, executor)
+        best = min((lambda t: (call(method, grid, executor), time.perf_counter() - t)[1])(time.perf_counter())
+                   for _ in range(int(sys.argv[3])))
+        print(f"{method} {executor} {best * 1e3:.2f}")
+"""
 
-REPO = Path(__file__).resolve().parents[1]
+
+def grid_for(count: int) -> list[str]:
+    """--vary options whose Cartesian product has ``count`` variants (count = a * b * c)."""
+    for a in range(round(count ** (1 / 3)), 0, -1):
+        if count % a == 0:
+            rest = count // a
+            for b in range(round(rest**0.5), 0, -1):
+                if rest % b == 0:
+                    c = rest // b
+                    return [
+                        f"body.mass_kg=1400:2000:{a}",
+                        f"road_load.drag_coefficient=0.22:0.32:{b}",
+                        f"battery.capacity_kwh=18:30:{c}",
+                    ]
+    return [f"body.mass_kg=1400:2000:{count}"]
 
 
-def best_of(repeats: int, work) -> float:
-    """Smallest wall time of ``repeats`` calls  [s]."""
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        work()
-        times.append(time.perf_counter() - start)
-    return min(times)
+def measured(tree: Path, args: list[str], env: dict) -> tuple[float, float]:
+    """(wall time [s], peak memory [MiB]) of one `python -m evcli ARGS` process in ``tree``."""
+    with tempfile.NamedTemporaryFile("r") as report:
+        command = [TIME, "-f", "%e %M", "-o", report.name, sys.executable, "-m", "evcli", *args]
+        subprocess.run(command, cwd=tree, env={**env, "PYTHONPATH": str(tree)}, check=False, capture_output=True)
+        wall_s, peak_kb = report.read().split()[-2:]
+    return float(wall_s), float(peak_kb) / 1024
+
+
+def median_of(runs: int, tree: Path, args: list[str], env: dict) -> str:
+    """'median s (min-max), peak MiB' over ``runs`` runs after one warm-up."""
+    measured(tree, args, env)
+    times, peaks = zip(*(measured(tree, args, env) for _ in range(runs)), strict=True)
+    return f"{statistics.median(times):6.2f} s ({min(times):.2f}-{max(times):.2f}), {max(peaks):5.0f} MiB"
+
+
+def whole_processes(label: str, tree: Path, runs: int, forward_count: int, backward_count: int, tmp: str) -> None:
+    env = dict(os.environ)
+    out = ["--out", f"{tmp}/{label}", "--force", "--quiet", "--no-plots"]
+    run = ["run", "configs/focus.yaml", "--cycle", "udds", *out]
+    print(f"{label:8s} evsim run configs/focus.yaml --cycle udds --no-plots: {median_of(runs, tree, run, env)}")
+    for method, count in (("forward", forward_count), ("backward", backward_count)):
+        varies = [x for v in grid_for(count) for x in ("--vary", v)]
+        sweep = ["sweep", "configs/focus.yaml", "--cycle", "udds", "--method", method, *varies, *out]
+        print(f"{label:8s} {method:8s} sweep, {count:,} variants:            {median_of(runs, tree, sweep, env)}")
+
+
+def first_runs(tree: Path, tmp: str) -> None:
+    """`evsim run` and a first sweep with an empty kernel cache (as after an install)."""
+    env = {**os.environ, "EVSIM_CACHE_DIR": f"{tmp}/fresh-cache"}
+    out = ["--out", f"{tmp}/first", "--force", "--quiet", "--no-plots"]
+    run_s, _ = measured(tree, ["run", "configs/focus.yaml", "--cycle", "udds", *out], env)
+    sweep = ["sweep", "configs/focus.yaml", "--cycle", "udds", "--vary", "body.mass_kg=1500:1900:100", *out]
+    sweep_s, _ = measured(tree, sweep, env)
+    print(f"first evsim run after an install (compiles the one-thread kernel): {run_s:6.2f} s")
+    print(f"first sweep after it (compiles the parallel kernel):               {sweep_s:6.2f} s")
+
+
+def engine_calls(label: str, tree: Path, repeats: int) -> None:
+    lines = subprocess.run(
+        [sys.executable, "-c", ENGINE_CALL, str(tree), "compiled,numpy", str(repeats)],
+        check=True,
+        capture_output=True,
+        text=True,
+        cwd=tree,
+    ).stdout.split("\n")
+    for line in filter(None, lines):
+        method, executor, ms = line.split()
+        print(f"{label:8s} engine call, one vehicle, {method:8s} UDDS, {executor:8s} executor: {float(ms):8.2f} ms")
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--quick", action="store_true", help="fewer repeats")
-    parser.add_argument("--batch", type=int, default=1000, help="vehicles in the forward batch")
+    parser.add_argument("--against", help="an earlier commit to time beside this tree")
+    parser.add_argument("--quick", action="store_true", help="fewer repeats, smaller sweeps")
     args = parser.parse_args()
-    repeats = 2 if args.quick else 5
-
-    spec = load_spec(REPO / "configs" / "focus.yaml")
-    udds = resolve_cycle("udds")
-    dt = spec.simulation.time_step_s
-    one = vehicle_params([spec])
-    many = vehicle_params([spec] * args.batch)
-    grids = {m: cycle_grid(m, udds, dt) for m in ("backward", "forward")}
-
-    print(f"evsim benchmarks on {os.cpu_count()} cores, Python {sys.version.split()[0]}")
-    print(f"backward grid {grids['backward'].steps} steps, forward grid {grids['forward'].steps} steps (dt {dt} s)")
-    backward_s = best_of(repeats * 10, lambda: simulate("backward", one, grids["backward"]))
-    print(f"backward UDDS, one vehicle, traces kept: {backward_s * 1e3:8.2f} ms")
-    forward_s = best_of(repeats, lambda: simulate("forward", one, grids["forward"]))
-    print(f"forward  UDDS, one vehicle, traces kept: {forward_s * 1e3:8.1f} ms")
-    batch_s = best_of(max(repeats // 2, 1), lambda: simulate("forward", many, grids["forward"], keep_traces=False))
-    print(
-        f"forward  UDDS, batch of {args.batch} (summaries): {batch_s:8.2f} s  = "
-        f"{batch_s / args.batch * 1e3:.2f} ms per vehicle"
-    )
-    back_batch_s = best_of(repeats, lambda: simulate("backward", many, grids["backward"], keep_traces=False))
-    print(
-        f"backward UDDS, batch of {args.batch} (summaries): {back_batch_s:8.2f} s  = "
-        f"{back_batch_s / args.batch * 1e3:.3f} ms per vehicle"
-    )
-
-    # whole `evsim run` processes, started as the evsim script starts them (python -m evcli)
+    runs, forward_count, backward_count = (2, 1_000, 10_000) if args.quick else (5, 10_000, 100_000)
+    print(f"evsim benchmarks: {os.cpu_count()} cores, Python {sys.version.split()[0]}, {time.strftime('%Y-%m-%d')}")
     with tempfile.TemporaryDirectory() as tmp:
-        config = str(REPO / "configs" / "focus.yaml")
-        for cycle in ("udds", "ece15", "wltp"):
-            command = [sys.executable, "-m", "evcli", "run", config, "--cycle", cycle, "--out", f"{tmp}/run"]
-            process_s = best_of(3, partial(subprocess.run, [*command, "--force", "--quiet"], check=True))
-            bare_s = best_of(3, partial(subprocess.run, [*command, "--force", "--quiet", "--no-plots"], check=True))
-            name = f"evsim run configs/focus.yaml --cycle {cycle}"
-            print(f"whole process: {name}:{' ' * 12}{process_s:6.2f} s")
-            print(f"whole process: {name} --no-plots: {bare_s:6.2f} s")
-            share = (process_s - bare_s) / process_s * 100
-            print(f"the 8 figures add {process_s - bare_s:.2f} s = {share:.0f} % of the {cycle} run")
+        trees = [("this", REPO)]
+        if args.against:
+            earlier = Path(tmp) / "earlier"
+            subprocess.run(["git", "worktree", "add", "--detach", str(earlier), args.against], cwd=REPO, check=True,
+                           capture_output=True)  # fmt: skip
+            trees.append((args.against[:8], earlier))
+        try:
+            for label, tree in trees:
+                engine_calls(label, tree, 3 if args.quick else 10)
+            for label, tree in trees:
+                whole_processes(label, tree, runs, forward_count, backward_count, tmp)
+            first_runs(REPO, tmp)
+        finally:
+            if args.against:
+                subprocess.run(["git", "worktree", "remove", "--force", str(earlier)], cwd=REPO, check=False)
 
 
 if __name__ == "__main__":
