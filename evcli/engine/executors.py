@@ -66,25 +66,20 @@ def schedule_of(grid: CycleGrid) -> Schedule:
     )
 
 
+def _schedule_args(schedule: Schedule, driver: np.ndarray) -> tuple:
+    """What :func:`drive.drive` reads of the schedule, in its order: table, start, course
+    (distance, grade), options (the cycle has a grade, some driver uses feed-forward), step."""
+    options = (schedule.has_grade, bool(np.any(driver["feedforward"])))
+    course = (schedule.course_m, schedule.course_grade_frac)
+    return (schedule.table, schedule.start, *course, options, schedule.time_step_s)
+
+
 def run_numpy(method: str, vehicle: Vehicle, driver: np.ndarray, schedule: Schedule, keep_trace: bool):
     """(totals (N, TOTALS), rows (N, steps + 1, TRACE_COLUMNS) or None) with numpy."""
     n = len(vehicle.body)
     columns = Vehicle(*(as_columns(r) for r in vehicle))
-    driver_columns = as_columns(driver)
-    options = (schedule.has_grade, bool(np.any(driver["feedforward"])))
     rows = np.zeros((schedule.steps + 1, len(TRACE_COLUMNS), n) if keep_trace else (1, len(TRACE_COLUMNS), n))
-    totals = drive(
-        method == "forward",
-        columns,
-        driver_columns,
-        schedule.table,
-        schedule.start,
-        schedule.course_m,
-        schedule.course_grade_frac,
-        options,
-        schedule.time_step_s,
-        rows,
-    )
+    totals = drive(method == "forward", columns, as_columns(driver), *_schedule_args(schedule, driver), rows)
     totals_out = np.column_stack([np.broadcast_to(np.asarray(value, dtype=float), (n,)) for value in totals])
     return totals_out, (np.ascontiguousarray(rows.transpose(2, 0, 1)) if keep_trace else None)
 
@@ -94,22 +89,9 @@ def run_compiled(method: str, vehicle: Vehicle, driver: np.ndarray, schedule: Sc
     from evcli.engine.kernel import drive_each as kernel  # numba is imported only here
 
     n = len(vehicle.body)
-    options = (schedule.has_grade, bool(np.any(driver["feedforward"])))
     rows = np.zeros((n, schedule.steps + 1, len(TRACE_COLUMNS)) if keep_trace else (n, 1, len(TRACE_COLUMNS)))
     totals = np.empty((n, len(TOTALS)))
-    kernel(
-        method == "forward",
-        *vehicle,
-        driver,
-        schedule.table,
-        schedule.start,
-        schedule.course_m,
-        schedule.course_grade_frac,
-        options,
-        schedule.time_step_s,
-        rows,
-        totals,
-    )
+    kernel(method == "forward", *vehicle, driver, *_schedule_args(schedule, driver), rows, totals)
     return totals, (rows if keep_trace else None)
 
 
