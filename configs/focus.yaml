@@ -1,6 +1,6 @@
 # 2013 Ford Focus Electric, the example vehicle of the source paper (its Table 1).
 # Values marked "Table 1" are the paper's; every other value is an assumption the paper does not
-# give (see ../docs in the README, "Model and assumptions"), with its source beside it.
+# give (docs/model.md says where the paper is silent), with its source beside it.
 name: Ford Focus Electric 2013
 description: Paper Table 1 vehicle; assumptions commented field by field.
 
@@ -63,4 +63,4 @@ driver:
   feedforward: false                    # the paper's driver is PID alone (eq. 1); true adds the cycle's own demand (see README)
 
 simulation:
-  time_step_s: 0.1                      # model-notes: the closed loop needs a finer step than the 1 Hz cycles
+  time_step_s: 0.1                      # docs/model.md: the closed loop needs a finer step than the 1 Hz cycles

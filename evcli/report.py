@@ -375,7 +375,7 @@ def _paper_section(outcome: RunOutcome, methods: list[str]) -> list[str]:
         ),
         "net_battery_energy_kwh": (
             f"{paper['net_battery_energy_kwh']:g} kWh cannot come from a {PAPER_CAPACITY_KWH:g} kWh battery "
-            f"(model-notes.md); the paper's own SOC drop gives {paper_net_kwh:.3f} kWh. We show our net battery energy."
+            f"(docs/model.md); the paper's own SOC drop gives {paper_net_kwh:.3f} kWh. We show our net battery energy."
         ),
         "motor_loss_kwh": (
             f"Eq. (7) with Table 1's k_c, k_i, k_w and C = {spec.motor.constant_loss_w:g} W gives this; "

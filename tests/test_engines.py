@@ -47,7 +47,7 @@ def test_forward_agrees_with_backward_and_tracks_the_cycle(focus_runs, name):
 
 
 def test_consumption_is_in_the_plausibility_band(focus_runs):
-    # model-notes.md: a compact BEV uses about 10-14 kWh/100 km on UDDS, more on HWFET and WLTC 3b
+    # docs/model.md: a compact BEV uses about 10-14 kWh/100 km on UDDS, more on HWFET and WLTC 3b
     udds = focus_runs[("udds", "backward")]["consumption_kwh_per_100km"]
     assert 10.0 <= udds <= 14.0
     for other in ("hwfet", "wltc_class3b", "us06"):
