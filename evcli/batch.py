@@ -25,6 +25,7 @@ from evcli.engine.run import DEFAULT_EXECUTOR
 from evcli.errors import ConfigError, EvsimError
 from evcli.output import BATCH_SCHEMA, write_files
 from evcli.report import run_folder_files, run_folder_text_files, summary_document
+from evcli.resources import config_path
 from evcli.runner import run_vehicles
 from evcli.spec import VehicleSpec, load_spec
 
@@ -55,13 +56,13 @@ class PlannedRun:
     folder: str
 
 
-def plan_batch(config_args: Sequence[str], cycle_names: Sequence[str], resolve_config) -> list[PlannedRun]:
+def plan_batch(config_args: Sequence[str], cycle_names: Sequence[str]) -> list[PlannedRun]:
     """Validate every config and cycle before anything runs; the first problem is raised."""
     problems: list[str] = []
     specs: list[tuple[str, Path, VehicleSpec]] = []
     for arg in config_args:
         try:
-            path = resolve_config(arg)
+            path = config_path(arg)
             specs.append((arg, path, load_spec(path)))
         except EvsimError as exc:
             problems.append(str(exc))

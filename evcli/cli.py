@@ -18,16 +18,15 @@ import typer
 from rich.console import Console
 from tabulate import tabulate
 
-from evcli import __version__, units
+from evcli import __version__, resources, units
 from evcli.batch import DEFAULT_CYCLES, batch_files, plan_batch, run_batch, summary_table
 from evcli.cycles import ALIASES, bundled_cycle_names, resolve_cycle
 from evcli.diff import diff_json, diff_markdown, diff_results, load_results
 from evcli.drawing import drawing_pool
 from evcli.engine.executors import kernel_is_compiled
-from evcli.errors import ConfigError, EvsimError
+from evcli.errors import EvsimError
 from evcli.output import staged_folder, write_files, write_folder
 from evcli.report import run_folder_files
-from evcli.resources import bundled_dir
 from evcli.runner import run_vehicle
 from evcli.spec import flatten_spec, load_spec, read_yaml, spec_from_mapping
 from evcli.sweep import (
@@ -99,18 +98,6 @@ def _fail(message: str, code: int = 2) -> None:
     raise typer.Exit(code)
 
 
-def resolve_config_path(name_or_path: str) -> Path:
-    """A config file by path, or a bundled config by bare name (``focus``)."""
-    path = Path(name_or_path)
-    if path.exists() or "/" in name_or_path or path.suffix:
-        return path
-    bundled = bundled_dir("configs") / f"{name_or_path}.yaml"
-    if bundled.exists():
-        return bundled
-    names = ", ".join(sorted(p.stem for p in bundled_dir("configs").glob("*.yaml")))
-    raise ConfigError(f"{name_or_path}: config file not found (bundled configs: {names})")
-
-
 def _version(value: bool) -> None:
     if value:
         typer.echo(f"evsim {__version__}")
@@ -157,7 +144,7 @@ def run(
     --allow-invalid), 2 on bad input.
     """
     try:
-        config_path = resolve_config_path(config)
+        config_path = resources.config_path(config)
         spec = load_spec(config_path)
         drive_cycle = resolve_cycle(cycle)
         methods = method.engines
@@ -233,7 +220,7 @@ def batch(
     methods = method.engines
     names = [name.strip() for name in cycles.split(",") if name.strip()]
     try:
-        plans = plan_batch(configs, names, resolve_config_path)
+        plans = plan_batch(configs, names)
         with staged_folder(out, force) as (staging, replaced), _progress_bar(len(plans), quiet) as advance:
             _note_compiling(executor, quiet)
             documents = run_batch(plans, methods, staging, jobs, advance, plots=not no_plots, executor=executor.value)
@@ -302,10 +289,10 @@ def sweep(
     """
     methods = method.engines
     try:
-        config_path = resolve_config_path(target)
+        config_path = resources.config_path(target)
         data = read_yaml(config_path)  # read once: a sweep file or a vehicle config
         if is_sweep(data):
-            plan = plan_from_file(config_path, data, resolve_config_path, method.value)
+            plan = plan_from_file(config_path, data, method.value)
         else:
             if cycle is None:
                 raise SweepError("--cycle is required (or give a sweep YAML file)")
@@ -395,7 +382,7 @@ def validate(
     failed = False
     for name in files:
         try:
-            path = resolve_config_path(name)
+            path = resources.config_path(name)
             spec = load_spec(path)
         except EvsimError as exc:
             typer.echo(f"evsim: error: {exc}", err=True)

@@ -6,6 +6,8 @@ source checkout) reads them from the repository's top-level ``cycles/`` and ``co
 
 from pathlib import Path
 
+from evcli.errors import ConfigError
+
 _PACKAGE_DIR = Path(__file__).resolve().parent
 
 
@@ -13,3 +15,16 @@ def bundled_dir(kind: str) -> Path:
     """Folder of bundled ``cycles`` or ``configs``."""
     packaged = _PACKAGE_DIR / "data" / kind
     return packaged if packaged.is_dir() else _PACKAGE_DIR.parent / kind
+
+
+def config_path(name_or_path: str | Path) -> Path:
+    """A config file by path, or a bundled config by bare name (``focus``)."""
+    text = str(name_or_path)
+    path = Path(text)
+    if path.exists() or "/" in text or path.suffix:
+        return path
+    bundled = bundled_dir("configs") / f"{text}.yaml"
+    if bundled.exists():
+        return bundled
+    names = ", ".join(sorted(p.stem for p in bundled_dir("configs").glob("*.yaml")))
+    raise ConfigError(f"{text}: config file not found (bundled configs: {names})")

@@ -28,9 +28,19 @@ EfficiencyPct = Annotated[float, Field(gt=0, le=100)]
 
 
 class SpecModel(BaseModel):
-    """Base of every spec model: frozen, unknown keys forbidden."""
+    """Base of every spec model: frozen, unknown keys forbidden, and a copy with changes is
+    validated like a config (pydantic's own ``model_copy`` would not check them)."""
 
     model_config = ConfigDict(frozen=True, extra="forbid")
+
+    def model_copy(self, *, update: dict[str, Any] | None = None, deep: bool = False):
+        copied = super().model_copy(update=update, deep=deep)
+        if not update:
+            return copied
+        try:
+            return type(self).model_validate(copied.model_dump())
+        except ValidationError as exc:
+            raise ConfigError(_format_error(f"{type(self).__name__}.model_copy", exc.errors()[0])) from None
 
 
 class BodySpec(SpecModel):
@@ -189,6 +199,24 @@ class VehicleSpec(SpecModel):
     auxiliaries: AuxiliarySpec
     driver: _kind_union("driver")
     simulation: SimulationSpec
+
+    def with_values(self, changes: dict[str, Any]) -> VehicleSpec:
+        """A copy with dotted-path changes (``{"body.mass_kg": 1800}``), validated like a
+        config: a bad path or value is a one-line ``ConfigError``."""
+        data = self.model_dump()
+        for path, value in changes.items():
+            node = data
+            *parents, leaf = path.split(".")
+            for key in parents:
+                if not isinstance(node.get(key), dict):
+                    raise ConfigError(f"with_values: {path}: unknown field")
+                node = node[key]
+            if leaf not in node:
+                close = difflib.get_close_matches(path, list(flatten_spec(self)), n=1)
+                hint = f"; did you mean '{close[0]}'?" if close else ""
+                raise ConfigError(f"with_values: {path}: unknown field{hint}")
+            node[leaf] = value
+        return spec_from_mapping(data, "with_values")
 
     def content_hash(self) -> str:
         """SHA-256 of the resolved spec (comments and layout of the YAML do not count)."""

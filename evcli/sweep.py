@@ -32,6 +32,7 @@ from evcli.engine.executors import kernel_is_compiled
 from evcli.engine.run import DEFAULT_EXECUTOR, cycle_grid, simulate
 from evcli.errors import EvsimError
 from evcli.report import trace_csv
+from evcli.resources import config_path
 from evcli.spec import VehicleSpec, _format_error, flatten_spec, load_spec
 
 SWEEP_SCHEMA = "evsim.sweep/1"
@@ -479,7 +480,7 @@ def trace_size_estimate_mb(plan: SweepPlan, variants: int) -> float:
     return rows * 33 * 11 * variants / 1e6
 
 
-def plan_from_file(path: Path, data, resolve_config, methods_default) -> SweepPlan:
+def plan_from_file(path: Path, data, methods_default) -> SweepPlan:
     """The plan of a sweep file whose YAML ``data`` has been read already."""
     data = check_sweep_file(path, data)
     method = data.get("method", methods_default)
@@ -490,5 +491,5 @@ def plan_from_file(path: Path, data, resolve_config, methods_default) -> SweepPl
     seed = data.get("seed", 0)
     if samples is not None and not isinstance(samples, int):
         raise SweepError(f"{path}: samples: expected a whole number (got {samples!r})")
-    spec = load_spec(resolve_config(data["config"]))
+    spec = load_spec(config_path(data["config"]))
     return make_plan(data["config"], spec, data["cycle"], data["vary"], methods, samples, seed)

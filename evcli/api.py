@@ -1,0 +1,131 @@
+"""evsim from Python: load a vehicle and a cycle, simulate, read the results as numbers or as
+pandas DataFrames (pandas is imported only when a DataFrame is asked for).
+
+    >>> import evcli
+    >>> spec = evcli.load_spec("focus")
+    >>> result = evcli.simulate(spec.with_values({"body.mass_kg": 1800}), evcli.load_cycle("udds"))
+    >>> round(result.summary("backward")["distance_km"], 2)
+    11.99
+
+Every problem with an input is an ``evcli.EvsimError`` with a one-line message, as on the command
+line.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from evcli.cycles import DriveCycle, resolve_cycle
+from evcli.engine.run import DEFAULT_EXECUTOR, METHODS
+from evcli.errors import ConfigError, CycleError
+from evcli.resources import config_path
+from evcli.runner import RunOutcome, run_vehicles
+from evcli.spec import VehicleSpec
+from evcli.spec import load_spec as _load_spec_file
+
+__all__ = ["Result", "config_path", "load_cycle", "load_spec", "read_sweep", "simulate"]
+
+
+def load_spec(name_or_path: str | Path) -> VehicleSpec:
+    """A vehicle spec from a YAML path or a bundled config's name, validated."""
+    return _load_spec_file(config_path(name_or_path))
+
+
+def load_cycle(
+    name_or_path: str | Path | None = None,
+    *,
+    time_s=None,
+    speed_mps=None,
+    grade_frac=None,
+    name: str = "custom",
+) -> DriveCycle:
+    """A drive cycle: a bundled one by name (``udds``, ``wltp``, ...), a CSV by path, or arrays
+    of time [s], speed [m/s] and, optionally, grade [rise/run]."""
+    if name_or_path is not None:
+        return resolve_cycle(str(name_or_path))
+    if time_s is None or speed_mps is None:
+        raise CycleError("load_cycle: give a cycle name or path, or time_s and speed_mps")
+    time = np.asarray(time_s, dtype=float)
+    speed = np.asarray(speed_mps, dtype=float)
+    grade = np.zeros_like(time) if grade_frac is None else np.asarray(grade_frac, dtype=float)
+    if not (time.ndim == speed.ndim == grade.ndim == 1 and len(time) == len(speed) == len(grade) >= 2):
+        raise CycleError("load_cycle: time_s, speed_mps and grade_frac must be 1-D and of one length (>= 2)")
+    if not (np.all(np.isfinite(time)) and np.all(np.isfinite(speed)) and np.all(np.isfinite(grade))):
+        raise CycleError("load_cycle: every time, speed and grade must be a finite number")
+    if np.any(np.diff(time) <= 0) or np.any(speed < 0):
+        raise CycleError("load_cycle: time_s must increase and speed_mps must be >= 0")
+    return DriveCycle(name, time, speed, grade)
+
+
+@dataclass
+class Result:
+    """One vehicle over one cycle: the figures of each method, its traces, and whether it is a
+    valid cycle result (``problems`` says why not)."""
+
+    outcome: RunOutcome
+
+    @property
+    def methods(self) -> list[str]:
+        return list(self.outcome.results)
+
+    @property
+    def valid(self) -> bool:
+        return self.outcome.valid
+
+    @property
+    def problems(self) -> list[str]:
+        return list(self.outcome.problems)
+
+    def summary(self, method: str) -> dict[str, float]:
+        """Every summary figure of ``method``, the unit in each name."""
+        return self.outcome.summary(method)
+
+    def trace(self, method: str) -> dict[str, np.ndarray]:
+        """The trace columns of ``method``, one value per grid row, the unit in each name."""
+        return self.outcome.trace(method)
+
+    def to_pandas(self):
+        """The summary as a DataFrame: one row per method, one column per figure."""
+        import pandas as pd
+
+        return pd.DataFrame({m: self.summary(m) for m in self.methods}).T.rename_axis("method")
+
+    def trace_to_pandas(self, method: str):
+        """The trace of ``method`` as a DataFrame, indexed by time [s]."""
+        import pandas as pd
+
+        return pd.DataFrame(self.trace(method)).set_index("time_s")
+
+
+def simulate(
+    specs: VehicleSpec | Sequence[VehicleSpec],
+    cycle: DriveCycle | str,
+    method: str = "both",
+    executor: str = DEFAULT_EXECUTOR,
+) -> Result | list[Result]:
+    """Simulate one vehicle (a Result) or several together (a list, in order) over ``cycle``
+    with ``method`` ('backward', 'forward' or 'both')."""
+    methods = METHODS if method == "both" else (method,)
+    if any(m not in METHODS for m in methods):
+        raise ConfigError(f"method: expected backward, forward or both (got {method!r})")
+    drive_cycle = cycle if isinstance(cycle, DriveCycle) else load_cycle(cycle)
+    many = not isinstance(specs, VehicleSpec)
+    spec_list = list(specs) if many else [specs]
+    labels = [spec.name for spec in spec_list]
+    results = [Result(o) for o in run_vehicles(spec_list, labels, drive_cycle, methods, executor)]
+    return results if many else results[0]
+
+
+def read_sweep(folder: str | Path):
+    """A sweep's table (``sweep.csv`` in the folder ``evsim sweep`` wrote) as a DataFrame: one row
+    per variant, its varied values and every figure of each method, the unit in each name."""
+    import pandas as pd
+
+    path = Path(folder) / "sweep.csv"
+    if not path.is_file():
+        raise ConfigError(f"{folder}: no sweep.csv here (is it a folder written by evsim sweep?)")
+    return pd.read_csv(path, index_col="variant")
