@@ -9,7 +9,7 @@ Figures (Focus on UDDS):
 - the engine call for one vehicle, backward and forward at the config's 0.1 s, with traces kept
   (as `evsim run` calls it), for each executor;
 - whole processes, the median of several runs with their peak memory: `evsim run
-  configs/focus.yaml --cycle udds --no-plots`; a 10,000-variant forward sweep and a
+  configs/focus.yaml --cycle udds`, with and without its figures; a 10,000-variant forward sweep and a
   100,000-variant backward sweep (mass x drag x capacity, summaries only, no figures);
 - the first `evsim run` and the first sweep after an install (an empty kernel cache), which
   compile the kernels.
@@ -97,6 +97,8 @@ def whole_processes(label: str, tree: Path, runs: int, forward_count: int, backw
     out = ["--out", f"{tmp}/{label}", "--force", "--quiet", "--no-plots"]
     run = ["run", "configs/focus.yaml", "--cycle", "udds", *out]
     print(f"{label:8s} evsim run configs/focus.yaml --cycle udds --no-plots: {median_of(runs, tree, run, env)}")
+    drawn = run[: run.index("--no-plots")] + run[run.index("--no-plots") + 1 :]
+    print(f"{label:8s} evsim run configs/focus.yaml --cycle udds (figures): {median_of(runs, tree, drawn, env)}")
     for method, count in (("forward", forward_count), ("backward", backward_count)):
         varies = [x for v in grid_for(count) for x in ("--vary", v)]
         sweep = ["sweep", "configs/focus.yaml", "--cycle", "udds", "--method", method, *varies, *out]

@@ -1,4 +1,4 @@
-"""The README is the user's manual: its quickstart is the set-up, and it documents every field."""
+"""The README's quickstart is the set-up, and the config reference documents every field, current."""
 
 from evcli.spec import flatten_spec
 from tests.conftest import REPO
@@ -12,6 +12,13 @@ def test_quickstart_is_the_two_set_up_lines():
 
 
 def test_every_config_field_is_in_the_config_reference(focus):
-    text = (REPO / "README.md").read_text()
+    text = (REPO / "docs" / "config.md").read_text()
     missing = [path for path in flatten_spec(focus) if f"`{path}`" not in text]
     assert missing == []
+
+
+def test_the_config_reference_is_current():
+    """docs/config.md is what the spec models write (python -m evcli.config_reference)."""
+    from evcli.config_reference import config_reference_markdown
+
+    assert (REPO / "docs" / "config.md").read_text() == config_reference_markdown()

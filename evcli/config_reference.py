@@ -1,0 +1,86 @@
+"""The config reference (docs/config.md), written from the spec models so that it cannot drift
+from them: ``python -m evcli.config_reference > docs/config.md`` (a test checks it is current)."""
+
+from __future__ import annotations
+
+from pydantic import BaseModel
+
+from evcli.resources import config_path
+from evcli.spec import KINDS, VehicleSpec, flatten_spec, load_spec
+
+HEADER = """# The vehicle config
+
+A config is YAML; [`configs/focus.yaml`](../configs/focus.yaml) has a comment beside every value
+saying whether it is the paper's (Table 1) or an assumption and where that comes from. Every
+numeric field carries its unit in its name; unknown keys are errors, with a "did you mean" for a
+typo. The sections that come in kinds (road load, transmission, motor, battery, driver) choose
+theirs with `kind:`; a block without `kind:` takes its section's first kind. How to add a kind is
+in [architecture.md](architecture.md).
+
+Example configs (each value commented with its source, or as an assumption with its reason):
+
+| config | vehicle | source of the data |
+|---|---|---|
+| [`configs/focus.yaml`](../configs/focus.yaml) | 2013 Ford Focus Electric | the paper's Table 1 |
+| [`configs/leaf2013.yaml`](../configs/leaf2013.yaml) | 2013 Nissan Leaf, 24 kWh, 80 kW | manufacturer figures as commonly quoted (mass, C_d, A, ratio, motor, pack) |
+| [`configs/i3_2014.yaml`](../configs/i3_2014.yaml) | 2014 BMW i3, 60 Ah, 125 kW | manufacturer figures as commonly quoted |
+
+Neither Nissan nor BMW publishes the motor's loss constants; both configs use the paper's Table 1
+constants (machines of similar size) and say so. The test mass is the curb mass plus 136 kg, as
+the EPA's test weight is.
+
+Cross-field checks: `regen.fade_full_speed_kmh >= fade_zero_speed_kmh`;
+`soc_min_pct < soc_max_pct`; `initial_soc_pct` inside the window; `min_voltage_v` in
+[V_oc/2, V_oc) so that eq. (16) stays real. All vehicles of one batch share
+`simulation.time_step_s`.
+
+## Fields
+
+Bounds as the spec checks them; the value of `configs/focus.yaml` beside each.
+"""
+
+SYMBOLS = {"gt": ">", "ge": ">=", "lt": "<", "le": "<="}
+
+
+def _bounds(field) -> str:
+    parts = []
+    for item in field.metadata:
+        for key, symbol in SYMBOLS.items():
+            value = getattr(item, key, None)
+            if value is not None:
+                parts.append(f"{symbol} {value:g}")
+    return ", ".join(parts)
+
+
+def _rows(prefix: str, model: type[BaseModel], values: dict) -> list[str]:
+    rows = []
+    for name, field in model.model_fields.items():
+        path = f"{prefix}.{name}" if prefix else name
+        annotation = field.annotation
+        if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+            rows += _rows(path, annotation, values)
+            continue
+        meaning = field.description or ""
+        if name == "kind" and prefix in KINDS:
+            meaning = "One of: " + ", ".join(f"`{kind}`" for kind in KINDS[prefix]) + " (the first if left out)"
+        rows.append(f"| `{path}` | {_bounds(field)} | {values.get(path, '')} | {meaning} |")
+    return rows
+
+
+def config_reference_markdown() -> str:
+    """docs/config.md as the spec models define it."""
+    focus = load_spec(config_path("focus"))
+    values = flatten_spec(focus)
+    lines = [HEADER, "| field | bounds | focus.yaml | meaning |", "|---|---|---|---|"]
+    for name, field in VehicleSpec.model_fields.items():
+        if name in KINDS:
+            lines += _rows(name, type(getattr(focus, name)), values)
+        elif isinstance(field.annotation, type) and issubclass(field.annotation, BaseModel):
+            lines += _rows(name, field.annotation, values)
+        else:
+            lines.append(f"| `{name}` | {_bounds(field)} | {values.get(name, '')} | {field.description or ''} |")
+    return "\n".join(lines) + "\n"
+
+
+if __name__ == "__main__":
+    print(config_reference_markdown(), end="")
