@@ -47,6 +47,7 @@ app = typer.Typer(
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
+    rich_markup_mode=None,  # plain help: no Python types shown as metavars
 )
 
 
@@ -61,7 +62,9 @@ class Method(StrEnum):
         return ("backward", "forward") if self is Method.both else (self.value,)
 
 
-MethodOption = Annotated[Method, typer.Option("--method", "-m", help="Which engines to run.")]
+MethodOption = Annotated[
+    Method, typer.Option("--method", "-m", metavar="both|forward|backward", help="Which engines to run.")
+]
 ForceOption = Annotated[
     bool, typer.Option("--force", help="Replace an --out folder even if it does not hold evsim results.")
 ]
@@ -77,6 +80,7 @@ ExecutorOption = Annotated[
     Executor,
     typer.Option(
         "--executor",
+        metavar="compiled|numpy",
         help="How the drive loop runs: compiled (numba, the default) or numpy (vectorised over the "
         "vehicles; the reference, no compiler needed). Both give the same numbers.",
     ),
@@ -115,15 +119,21 @@ def _main(
 
 @app.command()
 def run(
-    config: Annotated[str, typer.Argument(help="Vehicle config YAML, or the name of a bundled config (focus).")],
+    config: Annotated[
+        str, typer.Argument(metavar="CONFIG", help="Vehicle config YAML, or the name of a bundled config (focus).")
+    ],
     cycle: Annotated[
         str,
         typer.Option(
-            "--cycle", "-c", help="Bundled cycle name (see 'evsim cycles'; wltp = wltc = WLTC class 3b) or a CSV path."
+            "--cycle",
+            "-c",
+            metavar="CYCLE",
+            help="Bundled cycle name (see 'evsim cycles'; wltp = wltc = WLTC class 3b) or a CSV path.",
         ),
     ],
     out: Annotated[
-        Path | None, typer.Option("--out", "-o", help="Output folder. Default: outputs/<config>-<cycle>.")
+        Path | None,
+        typer.Option("--out", "-o", metavar="DIR", help="Output folder. Default: outputs/<config>-<cycle>."),
     ] = None,
     method: MethodOption = Method.both,
     force: ForceOption = False,
@@ -193,14 +203,21 @@ def run(
 
 @app.command()
 def batch(
-    configs: Annotated[list[str], typer.Argument(help="Vehicle config YAMLs (or bundled config names).")],
-    cycles: Annotated[str, typer.Option("--cycles", help="Comma-separated cycle names or CSV paths.")] = ",".join(
-        DEFAULT_CYCLES
-    ),
+    configs: Annotated[
+        list[str], typer.Argument(metavar="CONFIG...", help="Vehicle config YAMLs (or bundled config names).")
+    ],
+    cycles: Annotated[
+        str, typer.Option("--cycles", metavar="CYCLE,...", help="Comma-separated cycle names or CSV paths.")
+    ] = ",".join(DEFAULT_CYCLES),
     method: MethodOption = Method.both,
-    out: Annotated[Path, typer.Option("--out", "-o", help="Batch output folder.")] = Path("outputs/batch"),
+    out: Annotated[Path, typer.Option("--out", "-o", metavar="DIR", help="Batch output folder.")] = Path(
+        "outputs/batch"
+    ),
     jobs: Annotated[
-        int, typer.Option("--jobs", "-j", min=1, help="Processes for independent cycles (default: one per core).")
+        int,
+        typer.Option(
+            "--jobs", "-j", min=1, metavar="N", help="Processes for independent cycles (default: one per core)."
+        ),
     ] = os.cpu_count() or 1,
     force: ForceOption = False,
     allow_invalid: Annotated[
@@ -262,27 +279,37 @@ def _progress_bar(total: int, quiet: bool):
 
 @app.command()
 def sweep(
-    target: Annotated[str, typer.Argument(help="Vehicle config YAML (or bundled name), or a sweep YAML file.")],
-    cycle: Annotated[str | None, typer.Option("--cycle", "-c", help="Cycle name or CSV path.")] = None,
+    target: Annotated[
+        str,
+        typer.Argument(
+            metavar="CONFIG|SWEEP.yaml", help="Vehicle config YAML (or bundled name), or a sweep YAML file."
+        ),
+    ],
+    cycle: Annotated[str | None, typer.Option("--cycle", "-c", metavar="CYCLE", help="Cycle name or CSV path.")] = None,
     vary: Annotated[
         list[str] | None,
-        typer.Option("--vary", help="PATH=start:stop:count or PATH=a,b,c (repeat for a Cartesian product)."),
+        typer.Option(
+            "--vary", metavar="PATH=SPEC", help="PATH=start:stop:count or PATH=a,b,c (repeat for a Cartesian product)."
+        ),
     ] = None,
     method: MethodOption = Method.both,
     samples: Annotated[
-        int | None, typer.Option("--samples", help="Draw this many Latin-hypercube variants inside the ranges.")
+        int | None,
+        typer.Option("--samples", metavar="N", help="Draw this many Latin-hypercube variants inside the ranges."),
     ] = None,
-    seed: Annotated[int, typer.Option("--seed", help="Seed of --samples.")] = 0,
-    out: Annotated[Path | None, typer.Option("--out", "-o", help="Default: outputs/<config>-<cycle>-sweep.")] = None,
+    seed: Annotated[int, typer.Option("--seed", metavar="S", help="Seed of --samples.")] = 0,
+    out: Annotated[
+        Path | None, typer.Option("--out", "-o", metavar="DIR", help="Default: outputs/<config>-<cycle>-sweep.")
+    ] = None,
     traces: Annotated[bool, typer.Option("--traces", help="Also write every variant's trace CSV (large).")] = False,
     force: ForceOption = False,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar, no summary; errors only.")] = False,
     no_plots: NoPlotsOption = False,
     executor: ExecutorOption = Executor.compiled,
 ) -> None:
-    """Run many variants of one vehicle through the vectorised engines; write sweep.csv (one row per
-    variant: its values and every summary metric), sweep.md (spread, best and worst, sensitivity)
-    and sweep.json.
+    """Run many variants of one vehicle (summaries only, spread over the cores); write sweep.csv
+    (one row per variant: its values and every summary metric), sweep.md (spread, best and worst,
+    sensitivity) and sweep.json.
 
     PATH is a numeric field by its dotted path, as 'evsim validate' prints it. Invalid variants are
     listed (index, values, reason) and not simulated; the others run. Exit 2 on bad input.
@@ -346,15 +373,23 @@ class DiffFormat(StrEnum):
 @app.command()
 def diff(
     a: Annotated[
-        str, typer.Argument(help="Old results: a run folder, a batch folder, or their summary.json / batch.json.")
+        str,
+        typer.Argument(
+            metavar="A", help="Old results: a run folder, a batch folder, or their summary.json / batch.json."
+        ),
     ],
-    b: Annotated[str, typer.Argument(help="New results, the same kinds.")],
-    rtol: Annotated[float, typer.Option("--rtol", min=0.0, help="Relative tolerance.")] = 1e-6,
-    atol: Annotated[float, typer.Option("--atol", min=0.0, help="Absolute tolerance, in each metric's unit.")] = 1e-9,
+    b: Annotated[str, typer.Argument(metavar="B", help="New results, the same kinds.")],
+    rtol: Annotated[float, typer.Option("--rtol", min=0.0, metavar="R", help="Relative tolerance.")] = 1e-6,
+    atol: Annotated[
+        float, typer.Option("--atol", min=0.0, metavar="A", help="Absolute tolerance, in each metric's unit.")
+    ] = 1e-9,
     metric: Annotated[
-        list[str] | None, typer.Option("--metric", help="Compare only these metrics (repeat the option).")
+        list[str] | None,
+        typer.Option("--metric", metavar="NAME", help="Compare only these metrics (repeat the option)."),
     ] = None,
-    output_format: Annotated[DiffFormat, typer.Option("--format", help="Output format.")] = DiffFormat.md,
+    output_format: Annotated[
+        DiffFormat, typer.Option("--format", metavar="md|json", help="Output format.")
+    ] = DiffFormat.md,
 ) -> None:
     """Compare two sets of evsim results metric by metric.
 
@@ -375,7 +410,9 @@ def diff(
 
 @app.command()
 def validate(
-    files: Annotated[list[str], typer.Argument(help="Config YAML files (or bundled config names) to check.")],
+    files: Annotated[
+        list[str], typer.Argument(metavar="CONFIG...", help="Config YAML files (or bundled config names) to check.")
+    ],
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="Print only errors.")] = False,
 ) -> None:
     """Check vehicle configs and print each resolved spec as dotted paths (the names 'sweep' uses)."""
