@@ -114,11 +114,16 @@ def test_only_a_run_with_figures_forks_the_drawing_process_early():
         assert not draws_figures(args), args
 
 
-def test_help_explains_every_command():
+def test_help_explains_every_command_without_python_types():
     assert "backward" in invoke("--help").output
-    for command in ("run", "validate", "cycles"):
-        result = invoke(command, "--help")
-        assert result.exit_code == 0 and len(result.output) > 200
+    from evcli.cli import app
+
+    for command in app.registered_commands:
+        name = command.name or command.callback.__name__
+        result = invoke(name, "--help")
+        first_line = command.callback.__doc__.strip().splitlines()[0]
+        assert result.exit_code == 0 and first_line.split()[0] in result.output, name
+        assert "<bool>" not in result.output and "<int>" not in result.output, name
 
 
 def test_validate_prints_the_resolved_spec():
