@@ -15,6 +15,7 @@ from evcli.engine.summary import LOSS_COLUMNS
 from evcli.engine.trace import TRACE_COLUMNS
 from evcli.output import RUN_SCHEMA
 from evcli.runner import RunOutcome, limit_episodes
+from evcli.spec import flatten_spec
 
 # (summary key, label, unit, decimals) of the side-by-side table
 COMPARISON_ROWS = [
@@ -52,9 +53,26 @@ LEDGER_ROWS = [
     ("aux_energy_kwh", "+ auxiliaries"),
 ]
 
-PAPER_CAPACITY_KWH = 23.0  # paper Table 1: E
-
-PAPER_INITIAL_SOC_PCT = 80.7  # paper Table 1: SOC initial
+# Paper Table 1, by the dotted path of our spec: a config is the paper's vehicle when these agree
+PAPER_TABLE_1 = {
+    "body.mass_kg": 1700.0,
+    "road_load.drag_coefficient": 0.26,
+    "road_load.frontal_area_m2": 2.42,
+    "road_load.rolling_resistance_coefficient": 0.013,
+    "wheels.radius_m": 0.321,
+    "transmission.gear_ratio": 7.82,
+    "motor.max_torque_nm": 250.0,
+    "motor.max_power_kw": 107.0,
+    "motor.copper_loss_coeff_w_per_nm2": 0.12,
+    "motor.iron_loss_coeff_w_per_rad_s": 0.01,
+    "motor.windage_loss_coeff_w_per_rad3_s3": 1.2e-5,
+    "battery.capacity_kwh": 23.0,
+    "battery.open_circuit_voltage_v": 350.0,
+    "battery.internal_resistance_ohm": 0.1,
+    "battery.initial_soc_pct": 80.7,
+}
+PAPER_CAPACITY_KWH = PAPER_TABLE_1["battery.capacity_kwh"]
+PAPER_INITIAL_SOC_PCT = PAPER_TABLE_1["battery.initial_soc_pct"]
 # Paper Table 2 (UDDS): our summary key -> (label, the paper's value, its unit as printed)
 PAPER_TABLE_2 = {
     "distance_km": ("Distance", 11.99, "km"),
@@ -171,7 +189,7 @@ def report_markdown(outcome: RunOutcome, figures: list[str] = ()) -> str:
     if "forward" in outcome.results:
         lines += _tracking_section(outcome)
     lines += _limits_section(outcome, methods) + _ledger_section(outcome, methods)
-    if cycle.name == "udds" and spec.name.startswith("Ford Focus Electric"):
+    if cycle.name == "udds" and is_paper_vehicle(spec):
         lines += _paper_section(outcome, methods)
     if figures:
         from evcli.plots import RUN_FIGURES
@@ -357,6 +375,27 @@ def _ledger_sum(s: dict) -> float:
     return s["wheel_energy_kwh"] + sum(s[k] for k in LOSS_COLUMNS) + s["aux_energy_kwh"]
 
 
+def is_paper_vehicle(spec) -> bool:
+    """Whether a spec's physical parameters are those of the paper's Table 1 (by content)."""
+    flat = flatten_spec(spec)
+    return all(math.isclose(flat.get(path, math.nan), value, rel_tol=1e-9) for path, value in PAPER_TABLE_1.items())
+
+
+def _ratio_text(numerator: float, denominator: float, text) -> str:
+    """``text(numerator / denominator)``, or n/a where the ratio cannot be formed."""
+    if not (math.isfinite(numerator) and math.isfinite(denominator)) or denominator == 0:
+        return "n/a"
+    return text(numerator / denominator)
+
+
+def _distance_reason(outcome: RunOutcome, s: dict) -> str:
+    schedule_km = outcome.cycle.distance_m / units.M_PER_KM
+    driven = "; ".join(f"{m} drove {s[m]['distance_km']:.3f} km" for m in s)
+    gap_m = max(abs(s[m]["distance_km"] - schedule_km) * 1000 for m in s)
+    verdict = "within 0.5 % of it" if gap_m <= 5e-3 * schedule_km * 1000 else f"up to {gap_m:.0f} m off it"
+    return f"The schedule is {schedule_km:.3f} km; {driven}: {verdict}."
+
+
 def _paper_section(outcome: RunOutcome, methods: list[str]) -> list[str]:
     s = {m: outcome.summary(m) for m in methods}
     ref = s.get("forward", s[methods[0]])
@@ -365,8 +404,12 @@ def _paper_section(outcome: RunOutcome, methods: list[str]) -> list[str]:
     paper = {key: value for key, (_, value, _) in PAPER_TABLE_2.items()}
     paper_drop_pct = PAPER_INITIAL_SOC_PCT - paper["final_soc_pct"]
     paper_net_kwh = paper_drop_pct / 100 * PAPER_CAPACITY_KWH
+    implied_eta = _ratio_text(paper["transmission_loss_kwh"], throughput_kwh, lambda r: f"about {(1 - r) * 100:.0f} %")
+    battery_vs_paper = _ratio_text(
+        ref["battery_loss_kwh"], paper["battery_loss_kwh"], lambda r: f"{(r - 1) * 100:+.0f} %"
+    )
     reasons = {
-        "distance_km": "Same UDDS schedule (11.990 km); the forward driver tracks it closely.",
+        "distance_km": _distance_reason(outcome, s),
         "final_soc_pct": (
             f"Paper: {paper_drop_pct:.1f} points = {paper_net_kwh:.3f} kWh of {PAPER_CAPACITY_KWH:g} kWh. "
             f"Ours: {ref['soc_drop_pct']:.2f} points. The paper "
@@ -386,12 +429,12 @@ def _paper_section(outcome: RunOutcome, methods: list[str]) -> list[str]:
         "transmission_loss_kwh": (
             f"We assume eta_g = {spec.transmission.efficiency_pct:g} % (not in the paper). The paper's "
             f"{paper['transmission_loss_kwh']:g} kWh over the {throughput_kwh:.2f} kWh that pass our gearbox (both "
-            f"ways) would mean eta_g of about {(1 - paper['transmission_loss_kwh'] / throughput_kwh) * 100:.0f} %."
+            f"ways) would mean eta_g of about {implied_eta}."
         ),
         "battery_loss_kwh": (
-            "Same R_int = 0.1 ohm and V_oc = 350 V as the paper; ours is "
-            f"{(ref['battery_loss_kwh'] / paper['battery_loss_kwh'] - 1) * 100:+.0f} "
-            "% of the paper's, as the currents are alike."
+            f"Same R_int = {spec.battery.internal_resistance_ohm:g} ohm and V_oc = "
+            f"{spec.battery.open_circuit_voltage_v:g} V as the paper; ours differs from the paper's by "
+            f"{battery_vs_paper}."
         ),
     }
     rows = []
