@@ -215,7 +215,7 @@ def summary_table(documents: list[dict]) -> str:
                     method,
                     *cells,
                     "n/a" if difference is None else f"{difference:+.2f}",
-                    "yes" if d["valid"] else "no",
+                    "yes" if d["validity"][method]["valid"] else "no",
                 ]
             )
     return tabulate(rows, headers=headers, tablefmt="github", disable_numparse=True)
@@ -254,7 +254,7 @@ def _summary_csv(documents: list[dict]) -> str:
                     d["vehicle"]["config"],
                     d["cycle"]["name"],
                     method,
-                    d["valid"],
+                    d["validity"][method]["valid"],
                     "" if difference is None else repr(difference),
                     *("" if m[k] is None else repr(m[k]) for k in metrics),
                 ]

@@ -315,7 +315,10 @@ def sweep_figures(
     names = [f"sweep_{path.replace('.', '_')}.png" for path in table]
     sample = (
         {path: values[shown] for path, values in table.items()},
-        {method: {key: r[key][shown] for key in SWEEP_METRICS} for method, r in results.items()},
+        {
+            method: {key: r[key][shown] for key in (*SWEEP_METRICS, "valid") if key in r}
+            for method, r in results.items()
+        },
         note,
     )
     if pool is None:
@@ -330,8 +333,12 @@ def _sweep_pngs(table: dict[str, np.ndarray], results: dict, note: str) -> list[
     for path, values in table.items():
         fig, (top, bottom) = _figure(f"Consumption and range against {path}{note}", rows=2, height_in=5.2)
         for method, r in results.items():
+            ok = r["valid"] == 1.0 if "valid" in r else np.ones(len(values), dtype=bool)
             for ax, key in zip((top, bottom), SWEEP_METRICS, strict=True):
-                ax.plot(values, r[key], ".", markersize=4, alpha=0.5, color=COLORS[method], label=method)
+                ax.plot(values[ok], r[key][ok], ".", markersize=4, alpha=0.5, color=COLORS[method], label=method)
+                if not ok.all():  # invalid results are drawn, marked, never passed off as valid
+                    ax.plot(values[~ok], r[key][~ok], "x", markersize=4, alpha=0.6, color="#999999",
+                            label=f"{method}: not a valid result")  # fmt: skip
         top.set_ylabel("consumption [kWh/100 km]")
         bottom.set_ylabel("range [km]")
         bottom.set_xlabel(path)

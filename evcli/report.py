@@ -131,6 +131,10 @@ def summary_document(outcome: RunOutcome) -> dict:
         "time_step_s": {m: outcome.time_step_s(m) for m in outcome.results},
         "valid": outcome.valid,
         "problems": outcome.problems,
+        "validity": {
+            method: {"valid": outcome.method_valid(method), "problems": outcome.method_problems.get(method, [])}
+            for method in outcome.results
+        },
         "methods": {
             method: {key: _json_number(value) for key, value in outcome.summary(method).items()}
             for method in outcome.results

@@ -11,9 +11,8 @@ from evcli.drive_quality import epa_band_mps
 from evcli.engine.assembly import assemble, kind_groups
 from evcli.engine.run import DEFAULT_EXECUTOR, METHODS, BatchResult, cycle_grid, simulate
 from evcli.engine.summary import SHORTFALL_TOLERANCE_N
+from evcli.engine.validity import EPA_TOLERATED_EXCURSION_S, SHORTFALL_TOLERATED_S, invalid_because
 from evcli.spec import VehicleSpec
-
-EPA_TOLERATED_EXCURSION_S = 2.0  # 40 CFR 86.115: excursions shorter than 2 s are tolerated
 
 
 @dataclass(frozen=True)
@@ -34,7 +33,7 @@ class RunOutcome:
     cycle: DriveCycle
     results: dict[str, BatchResult]
     index: int = 0
-    problems: list[str] = field(default_factory=list)
+    method_problems: dict[str, list[str]] = field(default_factory=dict)  # method -> why it is not valid
 
     def summary(self, method: str) -> dict[str, float]:
         return self.results[method].summary_of(self.index)
@@ -46,8 +45,17 @@ class RunOutcome:
         return self.results[method].grid.time_step_s
 
     @property
+    def problems(self) -> list[str]:
+        """Every method's problems, in method order."""
+        return [p for method in self.results for p in self.method_problems.get(method, [])]
+
+    @property
     def valid(self) -> bool:
+        """Whether every method's result is valid."""
         return not self.problems
+
+    def method_valid(self, method: str) -> bool:
+        return not self.method_problems.get(method)
 
 
 def run_vehicle(
@@ -71,35 +79,40 @@ def run_vehicles(
         }
         for position, index in enumerate(group):
             outcome = RunOutcome(specs[index], config_labels[index], cycle, results, position)
-            outcome.problems = validity_problems(outcome)
+            outcome.method_problems = validity_problems(outcome)
             outcomes[index] = outcome
     return outcomes
 
 
-def validity_problems(outcome: RunOutcome) -> list[str]:
-    """Why a run is not a valid cycle result (empty if it is)."""
-    problems = []
+def validity_problems(outcome: RunOutcome) -> dict[str, list[str]]:
+    """Why each method's result is not a valid cycle result (``engine.validity``), method ->
+    problems (empty where it is valid)."""
+    problems = {}
     for method in outcome.results:
         s = outcome.summary(method)
-        if s["shortfall_time_s"] > 0:
-            problems.append(
+        reasons = invalid_because(method, s)
+        found = []
+        if reasons["shortfall"]:
+            found.append(
                 f"{method}: the powertrain could not deliver the cycle's demand for {s['shortfall_time_s']:.1f} s "
-                f"(largest shortfall {s['shortfall_max_n']:.0f} N, first at t = {s['first_shortfall_time_s']:.1f} s)"
+                f"(largest shortfall {s['shortfall_max_n']:.0f} N, first at t = {s['first_shortfall_time_s']:.1f} s; "
+                f"less than {SHORTFALL_TOLERATED_S:g} s is tolerated)"
             )
-        if s["epa_longest_excursion_s"] >= EPA_TOLERATED_EXCURSION_S:
-            problems.append(
+        if reasons["left_band"]:
+            found.append(
                 f"{method}: {s['epa_excursions']:.0f} excursion(s) from the EPA speed band, worst speed miss "
                 f"{s['speed_max_error_kmh']:.1f} km/h, {s['epa_band_outside_s']:.1f} s outside in all "
                 f"(longest excursion {s['epa_longest_excursion_s']:.1f} s; "
                 f"{EPA_TOLERATED_EXCURSION_S:g} s is tolerated), "
                 f"{s['distance_short_km'] * 1000:.0f} m short of the schedule's distance"
             )
-        if not np.isnan(s["soc_floor_time_s"]):
-            problems.append(
+        if reasons["soc_floor"]:
+            found.append(
                 f"{method}: battery reached its SOC floor at t = {s['soc_floor_time_s']:.1f} s "
                 f"({s['soc_floor_distance_km']:.2f} km) and the drive ended there, "
                 f"{s['undriven_schedule_km']:.2f} km of the schedule undriven"
             )
+        problems[method] = found
     return problems
 
 

@@ -30,6 +30,7 @@ from evcli.cycles import DriveCycle, finite_number, resolve_cycle
 from evcli.engine.assembly import driver_records, spec_columns, spec_kinds, vehicle_records
 from evcli.engine.executors import kernel_is_compiled
 from evcli.engine.run import DEFAULT_EXECUTOR, cycle_grid, simulate
+from evcli.engine.validity import REASONS, invalid_because, is_valid
 from evcli.errors import EvsimError
 from evcli.report import trace_csv
 from evcli.resources import config_path
@@ -286,6 +287,9 @@ def run_sweep(
             key: _scatter(count, good, np.concatenate([p[key] for p in parts]) if parts else np.array([]))
             for key in metrics
         }
+        if parts:  # the method's result validity (engine.validity): 1 valid, 0 not, blank not simulated
+            simulated = {key: values[good] for key, values in results[method].items()}
+            results[method]["valid"] = _scatter(count, good, is_valid(method, simulated).astype(float))
     figures = {}
     if plots and valid.any():
         from evcli.plots import sweep_figures
@@ -399,6 +403,21 @@ def _fmt(value: float, digits: int = 4) -> str:
     return "n/a" if not np.isfinite(value) else f"{value:.{digits}g}"
 
 
+def valid_results(valid: np.ndarray, results: dict) -> dict[str, np.ndarray]:
+    """Per method, which variants have a valid config *and* a valid result (``engine.validity``)."""
+    return {method: valid & (r["valid"] == 1.0) if "valid" in r else valid.copy() for method, r in results.items()}
+
+
+def _exclusions(method: str, simulated: np.ndarray, r: dict) -> str:
+    """'N of M simulated variants are valid results; k reached the SOC floor, ...'."""
+    summary = {key: values[simulated] for key, values in r.items()}
+    reasons = invalid_because(method, summary)
+    valid_count = int(np.sum(r["valid"][simulated] == 1.0))
+    left_out = [f"{int(mask.sum())} {REASONS[name]}" for name, mask in reasons.items() if mask.any()]
+    text = f"{valid_count} of {int(simulated.sum())} simulated variants are valid {method} results"
+    return text + (f"; left out of the statistics and figures: {', '.join(left_out)}." if left_out else ".")
+
+
 def _sweep_markdown(plan, table, valid, problems, results, figures=()) -> str:
     count = len(valid)
     lines = [
@@ -406,26 +425,28 @@ def _sweep_markdown(plan, table, valid, problems, results, figures=()) -> str:
         "",
         f"evsim {__version__}; config `{plan.config_label}`; {count} variants "
         + ("(Cartesian product)" if plan.samples is None else f"(Latin hypercube, seed {plan.seed})")
-        + f", {int(valid.sum())} valid; methods: {', '.join(plan.methods)}.",
+        + f", {int(valid.sum())} with a valid config, simulated; methods: {', '.join(plan.methods)}.",
         "",
         "Varied: " + "; ".join(f"`{v.path}` in [{v.low:g}, {v.high:g}]" for v in plan.varies),
         "",
     ]
-    for method, r in results.items():
+    for method, usable in valid_results(valid, results).items():
+        r = results[method]
+        lines += [_exclusions(method, valid, r), ""] if "valid" in r else []
         rows = []
         for key in KEY_METRICS:
-            values = r[key][valid]
+            values = r[key][usable]
             values = values[np.isfinite(values)]
             if values.size:
                 rows.append([key, _fmt(values.min()), _fmt(np.median(values)), _fmt(values.max()), _fmt(values.std())])
         lines += [
-            f"## {method}: spread over the valid variants",
+            f"## {method}: spread over the valid results",
             "",
             tabulate(rows, headers=["metric", "min", "median", "max", "std"], tablefmt="github", disable_numparse=True),
             "",
         ]
         consumption = r["consumption_kwh_per_100km"]
-        order = [i for i in np.argsort(consumption) if valid[i] and np.isfinite(consumption[i])]
+        order = [i for i in np.argsort(consumption) if usable[i] and np.isfinite(consumption[i])]
         if order:
             picks = [("best", order[0]), ("worst", order[-1])]
             rows = [
@@ -445,8 +466,8 @@ def _sweep_markdown(plan, table, valid, problems, results, figures=()) -> str:
             ]
         rows = []
         for path in table:
-            s_c, e_c = _sensitivity(table[path][valid], consumption[valid])
-            s_r, e_r = _sensitivity(table[path][valid], r["range_km"][valid])
+            s_c, e_c = _sensitivity(table[path][usable], consumption[usable])
+            s_r, e_r = _sensitivity(table[path][usable], r["range_km"][usable])
             rows.append([path, _fmt(s_c), _fmt(e_c, 3), _fmt(s_r), _fmt(e_r, 3)])
         lines += [
             f"### {method}: sensitivity (least-squares slope; elasticity = % change per % change)",
