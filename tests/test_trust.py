@@ -88,3 +88,84 @@ def test_batch_rows_carry_each_method_s_own_validity(tmp_path):
     assert result.exit_code == 1
     rows = {line.split(",")[4]: line.split(",")[5] for line in (out / "summary.csv").read_text().splitlines()[1:]}
     assert rows == {"backward": "False", "forward": "True"}
+
+
+# --- never a traceback on a config that validates -------------------------------------------------
+
+
+def _within(field, draw_fraction: float) -> float:
+    """A value inside a spec field's bounds, log-uniformly where the range spans decades."""
+    import math
+
+    low = high = None
+    for item in field.metadata:
+        low = getattr(item, "ge", None) if getattr(item, "ge", None) is not None else low
+        low = getattr(item, "gt", None) if getattr(item, "gt", None) is not None else low
+        high = getattr(item, "le", None) if getattr(item, "le", None) is not None else high
+    low = 0.0 if low is None else float(low)
+    high = 10 * max(low, 1.0) if high is None else float(high)
+    floor = max(low, high * 1e-4)  # a spec may hold 1e-300; the engine's answer to that is its own test
+    if floor > 0 and high / floor > 100:
+        return math.exp(math.log(floor) + draw_fraction * (math.log(high) - math.log(floor)))
+    return floor + draw_fraction * (high - floor)
+
+
+def _random_spec(data):
+    from hypothesis import strategies as st
+
+    from evcli.spec import VehicleSpec, section_model
+
+    focus = VehicleSpec.model_validate(__import__("yaml").safe_load(FOCUS_YAML.read_text()))
+    raw = focus.model_dump()
+    for section, values in raw.items():
+        if not isinstance(values, dict):
+            continue
+        model = section_model(section, values.get("kind"))
+        for name, field in model.model_fields.items():
+            if field.annotation is float:
+                values[name] = _within(field, data.draw(st.floats(0.0, 1.0), label=f"{section}.{name}"))
+    battery = raw["battery"]
+    battery["min_voltage_v"] = battery["open_circuit_voltage_v"] * data.draw(st.floats(0.5, 0.99), label="v_min")
+    battery["soc_min_pct"], battery["soc_max_pct"] = sorted(data.draw(st.lists(st.floats(0, 100), min_size=2,
+                                                                              max_size=2, unique=True)))  # fmt: skip
+    share = data.draw(st.floats(0, 1), label="initial SOC in the window")
+    battery["initial_soc_pct"] = battery["soc_min_pct"] + share * (battery["soc_max_pct"] - battery["soc_min_pct"])
+    regen = raw["regen"]
+    regen["fade_zero_speed_kmh"], regen["fade_full_speed_kmh"] = sorted(
+        (regen["fade_zero_speed_kmh"], regen["fade_full_speed_kmh"])
+    )
+    raw["simulation"]["time_step_s"] = data.draw(st.sampled_from([0.05, 0.1, 0.5, 1.0]), label="time step")
+    raw["driver"]["feedforward"] = data.draw(st.booleans(), label="feed-forward")
+    return raw
+
+
+def test_random_valid_specs_give_a_result_or_a_one_line_error():
+    """Any spec inside every field's bounds, over a short cycle, both methods: a result (exit 0 or
+    1) or evsim's own one-line error (exit 2), never an exception."""
+    from hypothesis import HealthCheck, given, settings
+    from hypothesis import strategies as st
+
+    import evcli
+    from evcli.errors import EvsimError
+    from evcli.spec import spec_from_mapping
+
+    cycle = evcli.load_cycle(time_s=[0, 5, 15, 25, 30], speed_mps=[0, 6, 14, 3, 0], grade_frac=[0, 0.04, -0.06, 0, 0])
+
+    @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+    @given(data=st.data())
+    def check(data):
+        raw = _random_spec(data)
+        try:
+            spec = spec_from_mapping(raw, "random.yaml")
+            result = evcli.simulate(spec, cycle)
+        except EvsimError as exc:
+            assert "\n" not in str(exc)
+            return
+        from evcli.report import report_markdown, summary_json
+
+        report_markdown(result.outcome)
+        summary_json(result.outcome)
+        for method in result.methods:
+            assert len(result.trace(method)["time_s"]) >= 1
+
+    check()
