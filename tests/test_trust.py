@@ -169,3 +169,21 @@ def test_random_valid_specs_give_a_result_or_a_one_line_error():
             assert len(result.trace(method)["time_s"]) >= 1
 
     check()
+
+
+def test_standstill_rows_show_no_acceleration_and_no_road_load(focus):
+    """A vehicle held by its brakes at a standstill has zero acceleration and no road-load force
+    in the trace, in both engines (on a grade too: the brakes hold it there)."""
+    import numpy as np
+
+    from evcli.cycles import resolve_cycle
+    from tests.conftest import hilly_cycle, run_one
+
+    for cycle in (resolve_cycle("udds"), hilly_cycle()):
+        for method in ("backward", "forward"):
+            _, trace = run_one(focus, cycle, method)
+            speed = trace["speed_mps"]
+            held = np.flatnonzero((speed[1:] == 0.0) & (speed[:-1] == 0.0)) + 1
+            assert held.size > 10
+            for column in ("acceleration_mps2", "aero_force_n", "rolling_force_n", "grade_force_n", "inertia_force_n"):
+                assert np.all(trace[column][held] == 0.0), (cycle.name, method, column)

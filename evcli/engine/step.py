@@ -229,6 +229,13 @@ def forward_step(vehicle, driver, state, schedule: ScheduleStep, course_m, cours
     stop_m = v * v / (2.0 * np.maximum(-acceleration, 1e-12))
     mean_mps = select(stops, stop_m / time_step_s, 0.5 * (v + v_next))
     v_next = np.maximum(v_next, 0.0)
+    # a vehicle at a standstill that stays there is held by its brakes: no acceleration, no road
+    # load, and nothing asked of the powertrain unless the driver presses the accelerator
+    held = (v == 0.0) & stops
+    held_brake = held & (pedal <= 0.0)
+    request_n = select(held_brake, 0.0, request_n)
+    aero_n, rolling_n, grade_n = select(held, 0.0, aero_n), select(held, 0.0, rolling_n), select(held, 0.0, grade_n)
+    row_acceleration = select(held, 0.0, acceleration)
     # force split (the limits read at the start speed) and flows
     split = powertrain.split_wheel_force(vehicle, request_n, v, mean_mps, accept_w)
     flows = powertrain.powertrain_flows(vehicle, split, mean_mps)
@@ -244,6 +251,6 @@ def forward_step(vehicle, driver, state, schedule: ScheduleStep, course_m, cours
         pid_previous_error_mps=error_mps,
         driving=driving,
     )
-    inertia_n = road_load.inertia_force_n(vehicle.body.equivalent_mass_kg, acceleration)
+    inertia_n = road_load.inertia_force_n(vehicle.body.equivalent_mass_kg, row_acceleration)
     loads = (aero_n, rolling_n, grade_n)
-    return after, trace_row(schedule, after, acceleration, grade_frac, pedal, loads, inertia_n, flows)
+    return after, trace_row(schedule, after, row_acceleration, grade_frac, pedal, loads, inertia_n, flows)

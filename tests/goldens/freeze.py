@@ -5,6 +5,11 @@ any later change of the numbers is a decision, not an accident: ``tests/test_gol
 the current engines to these files (rtol 1e-9). Every trace column is stored at every 10th row of
 the forward grid (0.1 s) and every row of the backward grid (the cycle's 1 s), and every summary
 figure in full. Run from the repository root: ``python tests/goldens/freeze.py``.
+
+Changed once since, on purpose: in the forward traces, the values of the rows where a vehicle is
+held by its brakes at a standstill (it now shows no acceleration, no road load and no request,
+issue 13) were replaced by the new ones, and only those; every summary figure and every other
+trace value is still the one frozen before the rewrite.
 """
 
 from __future__ import annotations
