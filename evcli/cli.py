@@ -28,7 +28,7 @@ from evcli.errors import EvsimError
 from evcli.output import staged_folder, write_files, write_folder
 from evcli.report import run_folder_files
 from evcli.runner import run_vehicle
-from evcli.spec import flatten_spec, load_spec, read_yaml, spec_from_mapping
+from evcli.spec import flatten_spec, load_spec, plausibility_warnings, read_yaml, spec_from_mapping
 from evcli.sweep import (
     COMPILE_NOTICE,
     SweepError,
@@ -156,6 +156,8 @@ def run(
     try:
         config_path = resources.config_path(config)
         spec = load_spec(config_path)
+        for warning in plausibility_warnings(spec, str(config_path)):
+            typer.echo(f"evsim: warning: {warning}", err=True)
         drive_cycle = resolve_cycle(cycle)
         methods = method.engines
         target = out if out is not None else Path("outputs") / f"{config_path.stem}-{drive_cycle.name}"
@@ -238,6 +240,9 @@ def batch(
     names = [name.strip() for name in cycles.split(",") if name.strip()]
     try:
         plans = plan_batch(configs, names)
+        for path, spec in {str(p.config_label): p.spec for p in plans}.items():
+            for warning in plausibility_warnings(spec, path):
+                typer.echo(f"evsim: warning: {warning}", err=True)
         with staged_folder(out, force) as (staging, replaced), _progress_bar(len(plans), quiet) as advance:
             _note_compiling(executor, quiet)
             documents = run_batch(plans, methods, staging, jobs, advance, plots=not no_plots, executor=executor.value)
@@ -422,9 +427,12 @@ def validate(
             path = resources.config_path(name)
             spec = load_spec(path)
         except EvsimError as exc:
-            typer.echo(f"evsim: error: {exc}", err=True)
+            for problem in getattr(exc, "problems", [str(exc)]):  # every problem of a config, a line each
+                typer.echo(f"evsim: error: {problem}", err=True)
             failed = True
             continue
+        for warning in plausibility_warnings(spec, str(path)):
+            typer.echo(f"evsim: warning: {warning}", err=True)
         if not quiet:
             typer.echo(f"# {path}: valid (sha256 {spec.content_hash()[:12]})")
             for key, value in flatten_spec(spec).items():

@@ -15,7 +15,7 @@ from evcli.engine.summary import LOSS_COLUMNS
 from evcli.engine.trace import TRACE_COLUMNS
 from evcli.output import RUN_SCHEMA
 from evcli.runner import RunOutcome, limit_episodes
-from evcli.spec import flatten_spec
+from evcli.spec import flatten_spec, plausibility_warnings
 
 # (summary key, label, unit, decimals) of the side-by-side table
 COMPARISON_ROWS = [
@@ -186,8 +186,9 @@ def report_markdown(outcome: RunOutcome, figures: list[str] = ()) -> str:
         lines += ["**Valid cycle result**: the vehicle followed the cycle within its limits.", ""]
     else:
         lines += ["**Not a valid cycle result.**", ""] + [f"- {p}" for p in outcome.problems] + [""]
-    if cycle.notes:
-        lines += ["Notes on the input:", "", *[f"- {note}" for note in cycle.notes], ""]
+    notes = [*plausibility_warnings(spec, outcome.config_label), *cycle.notes]
+    if notes:
+        lines += ["Notes on the input:", "", *[f"- {note}" for note in notes], ""]
     lines += _vehicle_section(outcome) + _cycle_section(outcome) + _comparison_section(outcome, methods)
     lines += _soc_floor_section(outcome, methods)
     if "forward" in outcome.results:

@@ -299,6 +299,16 @@ def _short_repr(value: Any) -> str:
     return short.repr(value)
 
 
+class SpecProblems(ConfigError):
+    """A config with one or more problems: the message is the first (and how many more), and
+    ``problems`` holds every one, a line each (``evsim validate`` prints them all)."""
+
+    def __init__(self, problems: list[str]):
+        more = f" (and {len(problems) - 1} more problem{'s' if len(problems) > 2 else ''})" if len(problems) > 1 else ""
+        super().__init__(problems[0] + more)
+        self.problems = problems
+
+
 def spec_from_mapping(data: Any, source: str) -> VehicleSpec:
     """Validate an already-parsed mapping; errors name ``source`` and the field path."""
     if not isinstance(data, dict):
@@ -309,9 +319,34 @@ def spec_from_mapping(data: Any, source: str) -> VehicleSpec:
         return VehicleSpec.model_validate(data)
     except ValidationError as exc:
         errors = sorted(exc.errors(), key=lambda e: e["type"] != "extra_forbidden")  # typos first
-        first = _format_error(source, errors[0])
-        more = f" (and {len(errors) - 1} more problem{'s' if len(errors) > 2 else ''})" if len(errors) > 1 else ""
-        raise ConfigError(first + more) from None
+        raise SpecProblems([_format_error(source, error) for error in errors]) from None
+
+
+# values that validate but are probably slips: (dotted path, test, what it looks like)
+LOOKS_LIKE_A_FRACTION = "looks like a fraction typed for a percent (97 % is written 97)"
+
+
+def plausibility_warnings(spec: VehicleSpec, source: str) -> list[str]:
+    """Values inside their bounds that are probably mistakes, one line each: warned about (on
+    stderr and in the report's notes), never refused."""
+    flat = flatten_spec(spec)
+    warnings = []
+    for path, value in flat.items():
+        if path.endswith("efficiency_pct") and value < 50:
+            warnings.append(f"{source}: {path}: {value:g} {LOOKS_LIKE_A_FRACTION}")
+    soc_paths = ("battery.initial_soc_pct", "battery.soc_min_pct", "battery.soc_max_pct")
+    if all(flat[p] <= 1.0 for p in soc_paths):
+        warnings.append(f"{source}: battery SOC fields are all <= 1 %: {LOOKS_LIKE_A_FRACTION}")
+    if spec.body.mass_kg < 300:
+        warnings.append(f"{source}: body.mass_kg: {spec.body.mass_kg:g} kg is lighter than any road car (in tonnes?)")
+    if spec.wheels.radius_m > 0.6:
+        warnings.append(
+            f"{source}: wheels.radius_m: {spec.wheels.radius_m:g} m is larger than a car's tyre (a diameter?)"
+        )
+    gains = ("driver.kp_per_mps", "driver.ki_per_m", "driver.kd_s_per_m")
+    if all(flat.get(p, 1.0) == 0 for p in gains) and not spec.driver.feedforward:
+        warnings.append(f"{source}: driver: every gain is 0 and feed-forward is off: the forward vehicle will not move")
+    return warnings
 
 
 MAX_CONFIG_BYTES = 1_000_000  # a vehicle spec or a sweep is a few kB; anything this large is neither

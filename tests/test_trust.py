@@ -187,3 +187,29 @@ def test_standstill_rows_show_no_acceleration_and_no_road_load(focus):
             assert held.size > 10
             for column in ("acceleration_mps2", "aero_force_n", "rolling_force_n", "grade_force_n", "inertia_force_n"):
                 assert np.all(trace[column][held] == 0.0), (cycle.name, method, column)
+
+
+def test_validate_lists_every_problem_of_a_config_one_line_each(tmp_path):
+    config = tmp_path / "bad.yaml"
+    config.write_text(FOCUS_YAML.read_text().replace("mass_kg: 1700 ", "mass_kg: -1 ").replace(
+        "gear_ratio: 7.82 ", "gear_rato: 7.82 "))  # fmt: skip
+    result = invoke("validate", config)
+    assert result.exit_code == 2
+    lines = result.stderr.splitlines()
+    assert any("body.mass_kg: must be > 0" in line for line in lines)
+    assert any("transmission.gear_rato: unknown key; did you mean 'gear_ratio'?" in line for line in lines)
+    assert any("transmission.gear_ratio: required field is missing" in line for line in lines)
+    assert all(line.startswith("evsim: error: ") for line in lines) and len(lines) == 3
+
+
+def test_plausible_slips_are_warned_about_never_refused(tmp_path):
+    config = _config(tmp_path, {"efficiency_pct: 97 ": "efficiency_pct: 0.97 ", "mass_kg: 1700 ": "mass_kg: 1.7 "})
+    result = invoke("run", config, "--cycle", "ece15", "--out", tmp_path / "out")
+    assert result.exit_code == 1  # it ran: the vehicle just cannot follow the cycle
+    warnings = [line for line in result.stderr.splitlines() if line.startswith("evsim: warning: ")]
+    assert len(warnings) == 3  # two efficiencies and the mass
+    assert any("transmission.efficiency_pct: 0.97 looks like a fraction" in w for w in warnings)
+    assert any("body.mass_kg: 1.7 kg" in w for w in warnings)
+    notes = (tmp_path / "out" / "report.md").read_text().split("Notes on the input:")[1]
+    assert "motor.inverter_efficiency_pct: 0.97 looks like a fraction" in notes
+    assert invoke("validate", FOCUS_YAML).stderr == ""  # the Focus has none
