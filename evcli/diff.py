@@ -57,9 +57,15 @@ class Change:
 
     @property
     def relative_pct(self) -> float | None:
-        if self.absolute is None or self.old == 0:
+        if self.absolute is None or self.old == 0 or absolute_only(self.metric):
             return None
         return self.absolute / abs(self.old) * 100.0
+
+
+def absolute_only(metric: str) -> bool:
+    """Whether a metric is rounding-level by nature (a residual): compared by absolute tolerance
+    only, and never shown as a percentage change."""
+    return "residual" in metric
 
 
 @dataclass
@@ -70,6 +76,7 @@ class DiffResult:
     only_a: list[str] = field(default_factory=list)
     only_b: list[str] = field(default_factory=list)
     provenance: dict[str, list[str]] = field(default_factory=dict)
+    inputs: dict[str, list[tuple[str, object, object]]] = field(default_factory=dict)  # run -> (field, old, new)
 
     @property
     def beyond(self) -> list[Change]:
@@ -125,10 +132,18 @@ def load_results(path_arg: str) -> ResultSet:
     return ResultSet(str(path_arg), runs, single)
 
 
-def _beyond(old, new, rtol: float, atol: float) -> bool:
+def _beyond(metric: str, old, new, rtol: float, atol: float) -> bool:
     if old is None or new is None:
         return (old is None) != (new is None)
-    return abs(new - old) > atol + rtol * abs(old)
+    return abs(new - old) > atol + (0.0 if absolute_only(metric) else rtol * abs(old))
+
+
+def _input_changes(a: dict, b: dict) -> list[tuple[str, object, object]]:
+    """The resolved config fields that differ between two runs (older results carry none)."""
+    old, new = a.get("inputs"), b.get("inputs")
+    if not old or not new:
+        return []
+    return [(path, old.get(path), new.get(path)) for path in {**old, **new} if old.get(path) != new.get(path)]
 
 
 def _provenance(a: dict, b: dict) -> list[str]:
@@ -170,10 +185,13 @@ def diff_results(a: ResultSet, b: ResultSet, rtol: float, atol: float, metrics: 
                 old, new = ma[metric], mb[metric]
                 if old == new or (old is not None and new is not None and math.isnan(old) and math.isnan(new)):
                     continue
-                result.changes.append(Change(key, method, metric, old, new, _beyond(old, new, rtol, atol)))
+                result.changes.append(Change(key, method, metric, old, new, _beyond(metric, old, new, rtol, atol)))
         notes = _provenance(ra.document, rb.document)
         if notes:
             result.provenance[key] = notes
+        inputs = _input_changes(ra.document, rb.document)
+        if inputs:
+            result.inputs[key] = inputs
     for metric in metrics or []:
         if known and metric not in known:
             close = difflib.get_close_matches(metric, sorted(known), n=1)
@@ -197,6 +215,14 @@ def diff_markdown(result: DiffResult, rtol: float, atol: float) -> str:
         lines.append(f"- {key}: {', '.join(notes)}")
     if result.provenance:
         lines.append("")
+    if result.inputs:
+        rows = [[key, f"`{path}`", old, new] for key, changes in result.inputs.items() for path, old, new in changes]
+        lines += [
+            "Inputs that differ:",
+            "",
+            tabulate(rows, headers=["run", "field", "old", "new"], tablefmt="github"),
+            "",
+        ]
     if result.changes:
         rows = [
             [
@@ -236,6 +262,10 @@ def diff_json(result: DiffResult, rtol: float, atol: float) -> str:
                 "atol": atol,
                 "failed": result.failed,
                 "provenance": result.provenance,
+                "input_changes": {
+                    key: [{"field": path, "old": old, "new": new} for path, old, new in changes]
+                    for key, changes in result.inputs.items()
+                },
                 "only_a": result.only_a,
                 "only_b": result.only_b,
                 "changes": [

@@ -129,6 +129,7 @@ def summary_document(outcome: RunOutcome) -> dict:
             "distance_km": cycle.distance_m / units.M_PER_KM,
         },
         "time_step_s": {m: outcome.time_step_s(m) for m in outcome.results},
+        "inputs": flatten_spec(outcome.spec),  # the resolved spec: every field, defaults filled in
         "valid": outcome.valid,
         "problems": outcome.problems,
         "validity": {
@@ -196,6 +197,7 @@ def report_markdown(outcome: RunOutcome, figures: list[str] = ()) -> str:
     lines += _limits_section(outcome, methods) + _ledger_section(outcome, methods)
     if cycle.name == "udds" and is_paper_vehicle(spec):
         lines += _paper_section(outcome, methods)
+    lines += _inputs_section(outcome)
     if figures:
         from evcli.plots import RUN_FIGURES
 
@@ -203,6 +205,12 @@ def report_markdown(outcome: RunOutcome, figures: list[str] = ()) -> str:
         for name in figures:
             lines += [f"![{RUN_FIGURES.get(name, name)}]({name})", ""]
     return "\n".join(lines).rstrip() + "\n"
+
+
+def _inputs_section(outcome: RunOutcome) -> list[str]:
+    """Every field of the resolved spec, as ``evsim validate`` prints it."""
+    rows = [(f"`{path}`", f"{value}") for path, value in flatten_spec(outcome.spec).items()]
+    return ["## Inputs (the resolved config)", "", *_table(rows, ["field", "value"])]
 
 
 def _table(rows, headers) -> list[str]:

@@ -213,3 +213,25 @@ def test_plausible_slips_are_warned_about_never_refused(tmp_path):
     notes = (tmp_path / "out" / "report.md").read_text().split("Notes on the input:")[1]
     assert "motor.inverter_efficiency_pct: 0.97 looks like a fraction" in notes
     assert invoke("validate", FOCUS_YAML).stderr == ""  # the Focus has none
+
+
+def test_diff_of_two_batches_names_the_changed_input_first(tmp_path):
+    """Two batches that differ only in auxiliaries.power_w: the diff names that field, with both
+    values, before any metric; residuals are compared by absolute tolerance, never as %."""
+    import json
+
+    base = tmp_path / "focus.yaml"
+    base.write_text(FOCUS_YAML.read_text())
+    more_aux = tmp_path / "more" / "focus.yaml"
+    more_aux.parent.mkdir()
+    more_aux.write_text(FOCUS_YAML.read_text().replace("power_w: 300 ", "power_w: 600 "))
+    for config, out in ((base, "a"), (more_aux, "b")):
+        assert invoke("batch", config, "--cycles", "ece15", "--out", tmp_path / out).exit_code == 0
+    markdown = invoke("diff", tmp_path / "a", tmp_path / "b").output
+    first_table = markdown.split("Inputs that differ:")[1]
+    assert markdown.index("Inputs that differ:") < markdown.index("| method ")
+    assert "| `auxiliaries.power_w` |   300 |   600 |" in first_table.split("\n\n")[1]
+    report = json.loads(invoke("diff", tmp_path / "a", tmp_path / "b", "--format", "json").output)
+    assert report["input_changes"] == {"focus/ece15": [{"field": "auxiliaries.power_w", "old": 300.0, "new": 600.0}]}
+    residuals = [c for c in report["changes"] if "residual" in c["metric"]]
+    assert residuals and all(c["change_pct"] is None and not c["beyond_tolerance"] for c in residuals)
