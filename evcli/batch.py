@@ -69,7 +69,7 @@ def plan_batch(config_args: Sequence[str], cycle_names: Sequence[str]) -> list[P
     cycles = []
     for name in cycle_names:
         try:
-            cycles.append(resolve_cycle(name))
+            cycles.append((name, resolve_cycle(name)))
         except EvsimError as exc:
             problems.append(str(exc))
     if problems:
@@ -81,20 +81,29 @@ def plan_batch(config_args: Sequence[str], cycle_names: Sequence[str]) -> list[P
         raise ConfigError(f"{problems[0]}{more}; nothing was simulated")
     if not specs or not cycles:
         raise ConfigError("a batch needs at least one config and one cycle")
-    stems: dict[str, str] = {}
-    for label, path, _ in specs:
-        if path.stem in stems and stems[path.stem] != label:
+    stems: dict[str, tuple[str, Path]] = {}
+    unique_specs = []
+    for label, path, spec in specs:
+        if path.stem in stems:
+            if stems[path.stem][1].resolve() == path.resolve():
+                continue  # the same config given twice runs once
             raise ConfigError(
-                f"{label} and {stems[path.stem]} would share run folders ({path.stem}-<cycle>); rename one"
+                f"{label} and {stems[path.stem][0]} would share run folders ({path.stem}-<cycle>); rename one"
             )
-        stems[path.stem] = label
-    seen_cycles = {}
-    for cycle in cycles:
-        seen_cycles.setdefault(cycle.name, cycle)  # an alias given twice (wltp, wltc) runs once
+        stems[path.stem] = (label, path)
+        unique_specs.append((label, path, spec))
+    seen_cycles: dict[str, tuple[str, DriveCycle]] = {}
+    for name, cycle in cycles:
+        if cycle.name in seen_cycles and seen_cycles[cycle.name][1].content_hash() != cycle.content_hash():
+            raise ConfigError(
+                f"{name} and {seen_cycles[cycle.name][0]} are different cycles of one name and would share run "
+                f"folders (<config>-{cycle.name}); rename one"
+            )
+        seen_cycles.setdefault(cycle.name, (name, cycle))  # the same cycle given twice (wltp, wltc) runs once
     return [
         PlannedRun(label, spec, cycle, f"{path.stem}-{cycle.name}")
-        for cycle in seen_cycles.values()
-        for label, path, spec in specs
+        for _, cycle in seen_cycles.values()
+        for label, path, spec in unique_specs
     ]
 
 

@@ -26,7 +26,7 @@ from evcli.drawing import drawing_pool
 from evcli.engine.executors import kernel_is_compiled
 from evcli.errors import EvsimError
 from evcli.output import staged_folder, write_files, write_folder
-from evcli.report import run_folder_files
+from evcli.report import fmt_figure, run_folder_files
 from evcli.runner import run_vehicle
 from evcli.spec import flatten_spec, load_spec, plausibility_warnings, read_yaml, spec_from_mapping
 from evcli.sweep import (
@@ -183,11 +183,11 @@ def run(
             rows.append(
                 [
                     m,
-                    f"{s['distance_km']:.3f}",
-                    f"{s['final_soc_pct']:.2f}",
-                    f"{s['net_battery_energy_kwh']:.4f}",
-                    f"{s['consumption_kwh_per_100km']:.2f}",
-                    f"{s['regen_efficiency_pct']:.1f}",
+                    fmt_figure(s["distance_km"], 3),
+                    fmt_figure(s["final_soc_pct"], 2),
+                    fmt_figure(s["net_battery_energy_kwh"], 4),
+                    fmt_figure(s["consumption_kwh_per_100km"], 2),
+                    fmt_figure(s["regen_efficiency_pct"], 1),
                 ]
             )
         typer.echo(f"{spec.name} on {drive_cycle.name}")

@@ -1,8 +1,8 @@
 """Writing results: all or nothing, never mixed with an older run, never half-written.
 
 Everything is written into a hidden staging folder beside the target and moved into place with
-one rename. An existing evsim result folder (a run's ``summary.json`` or a batch's
-``batch.json``, written by evsim) is replaced, and the caller says so; any other existing,
+one rename. An existing evsim result folder (a run's ``summary.json``, a batch's ``batch.json``
+or a sweep's ``sweep.json``, written by evsim) is replaced, and the caller says so; any other existing,
 non-empty folder is refused unless ``force`` is given. An interrupted write (an exception, Ctrl-C)
 removes the staging folder and leaves the target as it was.
 """
@@ -22,7 +22,8 @@ from evcli.errors import OutputError
 
 RUN_SCHEMA = "evsim.run/1"
 BATCH_SCHEMA = "evsim.batch/1"
-_MARKERS = {"summary.json": RUN_SCHEMA, "batch.json": BATCH_SCHEMA}
+SWEEP_SCHEMA = "evsim.sweep/1"
+_MARKERS = {"summary.json": RUN_SCHEMA, "batch.json": BATCH_SCHEMA, "sweep.json": SWEEP_SCHEMA}
 
 
 def is_evsim_folder(path: Path) -> bool:

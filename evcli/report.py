@@ -84,8 +84,13 @@ PAPER_TABLE_2 = {
 }
 
 
-def _fmt(value: float, decimals: int) -> str:
-    return "n/a" if value is None or not math.isfinite(value) else f"{value:.{decimals}f}"
+def fmt_figure(value: float, decimals: int) -> str:
+    """A figure to ``decimals`` places; n/a where it is not defined, and never a negative zero."""
+    if value is None or not math.isfinite(value):
+        return "n/a"
+    if abs(value) < 0.5 * 10.0**-decimals:
+        value = 0.0  # rounds to zero: no '-0.0000'
+    return f"{value:.{decimals}f}"
 
 
 def _json_number(value: float):
@@ -268,12 +273,12 @@ def _comparison_section(outcome: RunOutcome, methods: list[str]) -> list[str]:
     rows = []
     for key, label, unit, decimals in COMPARISON_ROWS:
         values = [outcome.summary(m)[key] for m in methods]
-        row = [label, unit, *(_fmt(v, decimals) for v in values)]
+        row = [label, unit, *(fmt_figure(v, decimals) for v in values)]
         if both:
             back, fwd = values
             diff = fwd - back
             rel = diff / abs(back) * 100 if math.isfinite(back) and abs(back) > 1e-12 else float("nan")
-            row += [_fmt(diff, decimals + 1), _fmt(rel, 2)]
+            row += [fmt_figure(diff, decimals + 1), fmt_figure(rel, 2)]
         rows.append(row)
     rows.append(["Range basis", "", *(RANGE_BASIS[outcome.summary(m)["range_at_soc_floor"]] for m in methods)])
     return ["## Backward and forward side by side", "", *_table(rows, headers)]
@@ -345,12 +350,12 @@ def _limits_section(outcome: RunOutcome, methods: list[str]) -> list[str]:
 def _ledger_section(outcome: RunOutcome, methods: list[str]) -> list[str]:
     rows = []
     for key, label in LEDGER_ROWS:
-        rows.append([label, *(f"{outcome.summary(m)[key]:.6f}" for m in methods)])
-    rows.append(["= sum", *(f"{_ledger_sum(outcome.summary(m)):.6f}" for m in methods)])
+        rows.append([label, *(fmt_figure(outcome.summary(m)[key], 6) for m in methods)])
+    rows.append(["= sum", *(fmt_figure(_ledger_sum(outcome.summary(m)), 6) for m in methods)])
     rows.append(
         [
             "Battery energy (SOC drop x capacity)",
-            *(f"{outcome.summary(m)['net_battery_energy_kwh']:.6f}" for m in methods),
+            *(fmt_figure(outcome.summary(m)["net_battery_energy_kwh"], 6) for m in methods),
         ]
     )
     rows.append(["Residual [kWh]", *(f"{outcome.summary(m)['ledger_residual_kwh']:.2e}" for m in methods)])
@@ -452,7 +457,7 @@ def _paper_section(outcome: RunOutcome, methods: list[str]) -> list[str]:
     }
     rows = []
     for key, (label, value, unit) in PAPER_TABLE_2.items():
-        rows.append([label, f"{value:g} {unit}", *(_fmt(s[m][key], 4) for m in methods), reasons[key]])
+        rows.append([label, f"{value:g} {unit}", *(fmt_figure(s[m][key], 4) for m in methods), reasons[key]])
     return [
         "## Against the paper's Table 2 (UDDS)",
         "",

@@ -32,11 +32,11 @@ from evcli.engine.executors import kernel_is_compiled
 from evcli.engine.run import DEFAULT_EXECUTOR, cycle_grid, simulate
 from evcli.engine.validity import REASONS, invalid_because, is_valid
 from evcli.errors import EvsimError
+from evcli.output import SWEEP_SCHEMA
 from evcli.report import trace_csv
 from evcli.resources import config_path
 from evcli.spec import VehicleSpec, _format_error, flatten_spec, load_spec
 
-SWEEP_SCHEMA = "evsim.sweep/1"
 COMPILE_NOTICE = "compiling the simulation kernel (once after an install or an update: a few seconds)"
 # variants per engine call: bounds the memory (summaries only: a few hundred bytes a variant)
 CHUNK_VEHICLES = {"forward": 2_048, "backward": 20_480}

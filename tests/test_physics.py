@@ -106,4 +106,5 @@ def test_regen_fade_and_efficiency_eq3_eq4():
     available_j = float(available_w.sum()) * 2.0  # eq. (4) at dt = 2 s
     assert available_j == pytest.approx(4000.0)
     assert brakes.regen_efficiency(3000.0, available_j) == pytest.approx(0.75)  # eq. (3)
-    assert brakes.regen_efficiency([0.0, 1.0], [0.0, 4.0]) == pytest.approx([0.0, 0.25])
+    no_braking, some = brakes.regen_efficiency([0.0, 1.0], [0.0, 4.0])
+    assert np.isnan(no_braking) and some == pytest.approx(0.25)  # not defined without braking: n/a

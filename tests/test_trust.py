@@ -235,3 +235,45 @@ def test_diff_of_two_batches_names_the_changed_input_first(tmp_path):
     assert report["input_changes"] == {"focus/ece15": [{"field": "auxiliaries.power_w", "old": 300.0, "new": 600.0}]}
     residuals = [c for c in report["changes"] if "residual" in c["metric"]]
     assert residuals and all(c["change_pct"] is None and not c["beyond_tolerance"] for c in residuals)
+
+
+def test_rerunning_a_sweep_replaces_its_folder(tmp_path):
+    from tests.conftest import focus_sweep
+
+    args = [*focus_sweep("body.mass_kg=1500,1700"), "--out", tmp_path / "sweep"]
+    assert invoke(*args).exit_code == 0
+    again = invoke(*args)
+    assert again.exit_code == 0 and "replaced the earlier results" in again.stderr
+
+
+def test_batch_run_folders_are_unique(tmp_path):
+    twice = invoke("batch", "focus", "focus", "--cycles", "ece15", "--out", tmp_path / "twice")
+    assert twice.exit_code == 0 and sorted(p.name for p in (tmp_path / "twice").iterdir() if p.is_dir()) == [
+        "focus-ece15"
+    ]
+    for folder, top in (("a", 20), ("b", 30)):
+        (tmp_path / folder).mkdir()
+        (tmp_path / folder / "hill.csv").write_text(f"time_s,speed_kmh\n0,0\n10,{top}\n20,0\n")
+    cycles = f"{tmp_path / 'a' / 'hill.csv'},{tmp_path / 'b' / 'hill.csv'}"
+    clash = invoke("batch", "focus", "--cycles", cycles, "--out", tmp_path / "clash")
+    assert clash.exit_code == 2 and "different cycles of one name" in clash.stderr
+    assert not (tmp_path / "clash").exists()
+
+
+def test_figures_that_are_not_defined_read_n_a_and_no_zero_is_negative(tmp_path):
+    """A cycle with no braking has no regen efficiency (n/a, not 0 %); nothing prints -0.0000."""
+    import json
+    import re
+
+    cycle = tmp_path / "cruise.csv"
+    cycle.write_text("time_s,speed_kmh\n0,50\n60,50\n")
+    result = invoke("run", FOCUS_YAML, "--cycle", cycle, "--out", tmp_path / "out")
+    assert result.exit_code == 0, result.output
+    negative_zero = re.compile(r"-0\.0*(?![0-9])")
+    assert "nan" not in result.output and not negative_zero.search(result.output)
+    report = (tmp_path / "out" / "report.md").read_text()
+    assert "| Regen efficiency (eq. 3)" in report
+    assert "n/a" in next(line for line in report.splitlines() if line.startswith("| Regen efficiency"))
+    assert not negative_zero.search(report)
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert summary["methods"]["backward"]["regen_efficiency_pct"] is None

@@ -29,6 +29,7 @@ def available_braking_power_w(wheel_power_w):
 
 def regen_efficiency(recovered_energy, available_energy):
     """Regenerative braking efficiency, paper eq. (3): recovered / available, in any one energy
-    unit  [-]; 0 where nothing is available (never NaN)."""
+    unit  [-]; NaN (not defined, shown as n/a) where no braking energy was available."""
     recovered, available = np.asarray(recovered_energy, dtype=float), np.asarray(available_energy, dtype=float)
-    return np.divide(recovered, available, out=np.zeros(np.broadcast(recovered, available).shape), where=available > 0)
+    undefined = np.full(np.broadcast(recovered, available).shape, np.nan)
+    return np.divide(recovered, available, out=undefined, where=available > 0)
