@@ -95,8 +95,8 @@ def validity_problems(outcome: RunOutcome) -> dict[str, list[str]]:
         if reasons["shortfall"]:
             found.append(
                 f"{method}: the powertrain could not deliver the cycle's demand for {s['shortfall_time_s']:.1f} s "
-                f"(largest shortfall {s['shortfall_max_n']:.0f} N, first at t = {s['first_shortfall_time_s']:.1f} s; "
-                f"less than {SHORTFALL_TOLERATED_S:g} s is tolerated)"
+                f"(largest shortfall {s['shortfall_max_n']:.0f} N, first at t = {s['first_shortfall_time_s']:.1f} s, "
+                f"longest stretch {s['shortfall_longest_s']:.1f} s; {SHORTFALL_TOLERATED_S:g} s is tolerated)"
             )
         if reasons["left_band"]:
             found.append(

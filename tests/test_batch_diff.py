@@ -36,6 +36,7 @@ UNCHANGED_BY_MASS = {  # backward: the schedule's speeds do not depend on the ma
     "epa_longest_excursion_s",
     "distance_short_km",
     "shortfall_time_s",
+    "shortfall_longest_s",
     "shortfall_max_n",
     "shortfall_energy_kwh",
     "first_shortfall_time_s",

@@ -81,13 +81,23 @@ def test_sweep_statistics_use_valid_results_only(tmp_path):
 
 
 def test_batch_rows_carry_each_method_s_own_validity(tmp_path):
-    """The Focus on US06: the forward drive stays in the EPA band (valid), the backward demand is
-    missed for 2 s (not valid): each row says its own."""
+    """A Focus with 215 N m instead of 250 on US06: the backward demand is missed for 4 s on end
+    (not valid), while the forward drive stays inside the EPA band (valid): each row says its own.
+    The Focus itself misses the demand in two single steps, which is tolerated: valid."""
+    weaker = _config(tmp_path, {"max_torque_nm: 250 ": "max_torque_nm: 215 "})
     out = tmp_path / "batch"
-    result = invoke("batch", FOCUS_YAML, "--cycles", "us06", "--out", out)
+    result = invoke("batch", weaker, FOCUS_YAML, "--cycles", "us06", "--out", out)
     assert result.exit_code == 1
-    rows = {line.split(",")[4]: line.split(",")[5] for line in (out / "summary.csv").read_text().splitlines()[1:]}
-    assert rows == {"backward": "False", "forward": "True"}
+    rows = {
+        (cells[0], cells[4]): cells[5]
+        for cells in (line.split(",") for line in (out / "summary.csv").read_text().splitlines()[1:])
+    }
+    assert rows == {
+        ("edited-us06", "backward"): "False",
+        ("edited-us06", "forward"): "True",
+        ("focus-us06", "backward"): "True",
+        ("focus-us06", "forward"): "True",
+    }
 
 
 # --- never a traceback on a config that validates -------------------------------------------------

@@ -128,6 +128,7 @@ def _limits(t: dict, grid: CycleGrid) -> dict[str, np.ndarray]:
     first, depleted = t["first_shortfall_row"].astype(int), t["depleted_row"].astype(int)
     return {
         "shortfall_time_s": t["shortfall_steps"] * grid.time_step_s,
+        "shortfall_longest_s": t["shortfall_longest_steps"] * grid.time_step_s,
         "shortfall_max_n": t["shortfall_max_n"],
         "first_shortfall_time_s": np.where(first >= 0, time_s[np.clip(first, 0, None)], np.nan),
         "soc_floor_time_s": np.where(depleted >= 0, time_s[np.clip(depleted, 0, None)], np.nan),

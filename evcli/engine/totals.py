@@ -55,6 +55,8 @@ class Totals(NamedTuple):
     epa_longest_rows: float
     epa_excursions: float
     shortfall_steps: float  # steps with a shortfall above SHORTFALL_TOLERANCE_N
+    shortfall_run_steps: float  # the current run of steps with a shortfall
+    shortfall_longest_steps: float
     shortfall_max_n: float
     first_shortfall_row: float  # -1: none
     depleted_row: float  # the row at which the SOC went below its floor (the last driven), -1: never
@@ -81,7 +83,7 @@ def initial_totals(row0, band_low_mps, band_high_mps):
         zero, zero, zero, zero,
         row0.soc_pct, row0.soc_pct, row0.speed_mps, row0.speed_mps, zero, zero + 1.0,
         error_kmh * error_kmh, np.abs(error_kmh), outside, outside, outside, outside,
-        zero, zero, zero - 1.0, zero - 1.0, zero, zero,
+        zero, zero, zero, zero, zero - 1.0, zero - 1.0, zero, zero,
     )  # fmt: skip
 
 
@@ -96,6 +98,7 @@ def add_step(t, row, live, driving_after, step_index, band_low_mps, band_high_mp
     error_kmh = row.speed_error_mps * units.KMH_PER_MPS
     outside = _outside_band(row.speed_mps, band_low_mps, band_high_mps) * live
     run = select(live > 0.0, (t.epa_run_rows + 1.0) * outside, t.epa_run_rows)
+    shortfall_run = select(live > 0.0, (t.shortfall_run_steps + 1.0) * short, t.shortfall_run_steps)
     depleted_now = (live > 0.0) & (driving_after == 0.0)
     row_number = step_index + 1.0
     capped = select(row.battery_power_w >= vehicle.battery.max_discharge_power_w * (1.0 - POWER_LIMIT_BAND), 1.0, 0.0)
@@ -132,6 +135,8 @@ def add_step(t, row, live, driving_after, step_index, band_low_mps, band_high_mp
         epa_longest_rows=np.maximum(t.epa_longest_rows, run),
         epa_excursions=t.epa_excursions + select((outside > 0.0) & (t.epa_run_rows == 0.0), 1.0, 0.0),
         shortfall_steps=t.shortfall_steps + short,
+        shortfall_run_steps=shortfall_run,
+        shortfall_longest_steps=np.maximum(t.shortfall_longest_steps, shortfall_run),
         shortfall_max_n=np.maximum(t.shortfall_max_n, live * shortfall_n),
         first_shortfall_row=select((short > 0.0) & (t.first_shortfall_row < 0.0), row_number, t.first_shortfall_row),
         depleted_row=select(depleted_now, row_number, t.depleted_row),

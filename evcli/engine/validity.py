@@ -4,11 +4,11 @@ A method's result is valid when its drive followed the cycle and its battery sta
 floor:
 - forward: no excursion from the EPA speed band lasting ``EPA_TOLERATED_EXCURSION_S`` or more
   (40 CFR 86.115 tolerates shorter ones in certification);
-- backward: the powertrain delivered the cycle's demand but for less than
-  ``SHORTFALL_TOLERATED_S`` in all. A backward run cannot fall behind, so a shortfall is its
-  counterpart of an excursion, held to the same 2 s: a demand missed for a second or two moves
-  the energy figures by far less than they are reported to (a 1 s, 25 N miss on the Focus is
-  0.003 % of its UDDS traction energy), a longer one means the car cannot do what the cycle asks;
+- backward: no stretch of ``SHORTFALL_TOLERATED_S`` or more in which the powertrain could not
+  deliver the cycle's demand. A backward run cannot fall behind, so a shortfall is its
+  counterpart of an excursion, held to the same 2 s: the Focus on US06 misses the demand in two
+  single steps of 1 s (535 N and 923 N), 0.047 % of its traction energy, and is a valid result;
+  a miss that lasts means the car cannot do what the cycle asks;
 - both: the battery did not reach its SOC floor (the drive ended there).
 
 The rule reads a method's summary figures, one value per vehicle or (N,) arrays alike.
@@ -19,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 EPA_TOLERATED_EXCURSION_S = 2.0  # 40 CFR 86.115: excursions shorter than 2 s are tolerated
-SHORTFALL_TOLERATED_S = 2.0  # a backward shortfall shorter than this in all is tolerated (see above)
+SHORTFALL_TOLERATED_S = 2.0  # a backward shortfall stretch shorter than this is tolerated (see above)
 
 REASONS = {
     "shortfall": "fell short of the cycle's demand",
@@ -30,7 +30,7 @@ REASONS = {
 
 def invalid_because(method: str, summary) -> dict[str, np.ndarray]:
     """Each reason of ``REASONS`` -> whether it makes the result invalid (bool, or an (N,) array)."""
-    shortfall = np.asarray(summary["shortfall_time_s"]) >= SHORTFALL_TOLERATED_S
+    shortfall = np.asarray(summary["shortfall_longest_s"]) >= SHORTFALL_TOLERATED_S
     left_band = np.asarray(summary["epa_longest_excursion_s"]) >= EPA_TOLERATED_EXCURSION_S
     return {
         "shortfall": shortfall if method == "backward" else np.zeros_like(shortfall),
