@@ -18,7 +18,7 @@ from pathlib import Path
 from tabulate import tabulate
 
 from evcli.errors import EvsimError
-from evcli.output import BATCH_SCHEMA, RUN_SCHEMA
+from evcli.output import BATCH_SCHEMA, RUN_SCHEMA, SWEEP_SCHEMA
 
 
 class DiffInputError(EvsimError):
@@ -99,6 +99,39 @@ def _read_json(path: Path) -> dict:
     return data
 
 
+def _load_sweep(folder: Path) -> ResultSet:
+    """A sweep folder as one run per variant (``variant N``): its figures by method from sweep.csv,
+    its varied values as its inputs, the plan's hashes as its provenance."""
+    import csv
+
+    meta = _read_json(folder / "sweep.json")
+    if meta.get("schema") != SWEEP_SCHEMA:
+        raise DiffInputError(f"{folder / 'sweep.json'}: not an evsim sweep (no schema {SWEEP_SCHEMA})")
+    try:
+        with open(folder / "sweep.csv", encoding="utf-8", newline="") as file:
+            rows = list(csv.DictReader(file))
+    except OSError as exc:
+        raise DiffInputError(f"{folder / 'sweep.csv'}: cannot read ({exc.strerror or exc})") from None
+    varied = list(meta.get("vary", {}))
+    runs = {}
+    for row in rows:
+        methods: dict[str, dict] = {}
+        for column, cell in row.items():
+            method, _, metric = column.partition(".")
+            if method in meta.get("methods", []) and metric:
+                methods.setdefault(method, {})[metric] = float(cell) if cell not in ("", None) else None
+        document = {
+            "vehicle": {"config": meta.get("config", ""), "config_sha256": meta.get("config_sha256")},
+            "cycle": {"name": meta.get("cycle", ""), "sha256": meta.get("cycle_sha256")},
+            "evsim_version": meta.get("evsim_version"),
+            "inputs": {path: float(row[path]) for path in varied},
+            "methods": methods,
+        }
+        key = f"variant {row['variant']}"
+        runs[key] = RunRecord(key, document)
+    return ResultSet(str(folder), runs, single=False)
+
+
 def _run_key(document: dict) -> str:
     return f"{Path(document['vehicle']['config']).stem}/{document['cycle']['name']}"
 
@@ -106,13 +139,15 @@ def _run_key(document: dict) -> str:
 def load_results(path_arg: str) -> ResultSet:
     """Read a run folder, a batch folder, or a summary.json / batch.json file."""
     path = Path(path_arg)
+    if path.is_dir() and (path / "sweep.json").is_file():
+        return _load_sweep(path)
     if path.is_dir():
         for name in ("batch.json", "summary.json"):
             if (path / name).is_file():
                 path = path / name
                 break
         else:
-            raise DiffInputError(f"{path_arg}: holds no evsim results (no summary.json or batch.json)")
+            raise DiffInputError(f"{path_arg}: holds no evsim results (no summary.json, batch.json or sweep.json)")
     elif not path.exists():
         raise DiffInputError(f"{path_arg}: not found")
     data = _read_json(path)

@@ -266,7 +266,8 @@ def _motor_map(motor: tuple[float, float], traces, label: str) -> bytes:
 
 
 def batch_figure(documents: list[dict]) -> bytes:
-    """Consumption of every config on every cycle, per method."""
+    """Consumption of every config on every cycle, per method; a result that is not valid is drawn
+    hatched (and said in the legend), never passed off as valid."""
     vehicles = list(dict.fromkeys(d["vehicle"]["name"] for d in documents))
     cycles = list(dict.fromkeys(d["cycle"]["name"] for d in documents))
     methods = list(documents[0]["methods"])
@@ -277,13 +278,14 @@ def batch_figure(documents: list[dict]) -> bytes:
     palette = ["#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f"]
     for i, vehicle in enumerate(vehicles):
         for j, method in enumerate(methods):
-            values = []
+            values, invalid = [], []
             for cycle in cycles:
                 match = [d for d in documents if d["vehicle"]["name"] == vehicle and d["cycle"]["name"] == cycle]
                 value = match[0]["methods"][method]["consumption_kwh_per_100km"] if match else None
                 values.append(np.nan if value is None else value)
+                invalid.append(bool(match) and not match[0]["validity"][method]["valid"])
             slot = i * len(methods) + j
-            ax.bar(
+            bars = ax.bar(
                 x + (slot - (slots - 1) / 2) * width,
                 values,
                 width,
@@ -291,6 +293,12 @@ def batch_figure(documents: list[dict]) -> bytes:
                 alpha=1.0 if method == "forward" else 0.55,
                 label=f"{vehicle} ({method})",
             )
+            for bar, bad in zip(bars, invalid, strict=True):
+                if bad:
+                    bar.set_hatch("xx")
+                    bar.set_edgecolor("#333333")
+    if any(not d["validity"][m]["valid"] for d in documents for m in d["methods"]):
+        ax.bar([np.nan], [np.nan], color="white", edgecolor="#333333", hatch="xx", label="not a valid result")
     ax.set_xticks(x, cycles)
     ax.set_xlabel("cycle")
     ax.set_ylabel("consumption [kWh/100 km]")

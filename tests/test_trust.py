@@ -3,6 +3,8 @@ comparison appears for the paper's vehicle (by its numbers, not its name) and on
 
 from __future__ import annotations
 
+import numpy as np
+
 from tests.conftest import FOCUS_YAML, invoke
 
 PAPER_SECTION = "## Against the paper's Table 2 (UDDS)"
@@ -287,3 +289,49 @@ def test_figures_that_are_not_defined_read_n_a_and_no_zero_is_negative(tmp_path)
     assert not negative_zero.search(report)
     summary = json.loads((tmp_path / "out" / "summary.json").read_text())
     assert summary["methods"]["backward"]["regen_efficiency_pct"] is None
+
+
+def test_diff_compares_two_sweeps_variant_by_variant(tmp_path):
+    from tests.conftest import focus_sweep
+
+    assert invoke(*focus_sweep("body.mass_kg=1500,1700,1900"), "--out", tmp_path / "a").exit_code == 0
+    assert invoke(*focus_sweep("body.mass_kg=1500,1700,2000"), "--out", tmp_path / "b").exit_code == 0
+    same = invoke("diff", tmp_path / "a", tmp_path / "a")
+    assert same.exit_code == 0 and "No changes." in same.output
+    import json
+
+    report = json.loads(invoke("diff", tmp_path / "a", tmp_path / "b", "--format", "json").output)
+    assert report["input_changes"] == {"variant 2": [{"field": "body.mass_kg", "old": 1900.0, "new": 2000.0}]}
+    moved = {c["run"] for c in report["changes"] if c["beyond_tolerance"]}
+    assert moved == {"variant 2"}  # the variants that are the same vehicle have the same figures
+
+
+def test_the_batch_figure_marks_invalid_results(tmp_path):
+    """An invalid result is drawn hatched, with a legend entry that says so (it is not hidden)."""
+    from evcli.plots import batch_figure
+
+    weak = _config(tmp_path, {"max_torque_nm: 250 ": "max_torque_nm: 215 "})
+    out = tmp_path / "batch"
+    assert invoke("batch", weak, "--cycles", "us06", "--out", out, "--plots").exit_code == 1
+    import json
+
+    documents = json.loads((out / "batch.json").read_text())["runs"]
+    assert not documents[0]["validity"]["backward"]["valid"]
+    from matplotlib.figure import Figure
+
+    drawn = []
+    original = Figure.savefig
+
+    def keep(fig, *args, **kwargs):
+        drawn.append(fig)
+        return original(fig, *args, **kwargs)
+
+    Figure.savefig = keep
+    try:
+        batch_figure(documents)
+    finally:
+        Figure.savefig = original
+    (ax,) = drawn[-1].axes
+    hatched = [bar for bar in ax.patches if bar.get_hatch() == "xx" and np.isfinite(bar.get_height())]
+    assert len(hatched) == 1  # the backward bar of the one invalid result
+    assert "not a valid result" in [text.get_text() for text in ax.get_legend().get_texts()]
