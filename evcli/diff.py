@@ -167,10 +167,21 @@ def load_results(path_arg: str) -> ResultSet:
     return ResultSet(str(path_arg), runs, single)
 
 
+def _defined(value) -> bool:
+    return value is not None and math.isfinite(value)
+
+
 def _beyond(metric: str, old, new, rtol: float, atol: float) -> bool:
-    if old is None or new is None:
-        return (old is None) != (new is None)
+    """Whether a change is beyond tolerance; a figure defined on one side only (None, NaN or an
+    infinity on the other) always is."""
+    if not (_defined(old) and _defined(new)):
+        return _defined(old) != _defined(new) or (old != new and not (old is None or new is None))
     return abs(new - old) > atol + (0.0 if absolute_only(metric) else rtol * abs(old))
+
+
+def _json_number(value):
+    """A figure for JSON: NaN and infinities (not JSON) as null."""
+    return value if _defined(value) else None
 
 
 def _input_changes(a: dict, b: dict) -> list[tuple[str, object, object]]:
@@ -308,16 +319,17 @@ def diff_json(result: DiffResult, rtol: float, atol: float) -> str:
                         "run": c.run,
                         "method": c.method,
                         "metric": c.metric,
-                        "old": c.old,
-                        "new": c.new,
-                        "change": c.absolute,
-                        "change_pct": c.relative_pct,
+                        "old": _json_number(c.old),
+                        "new": _json_number(c.new),
+                        "change": _json_number(c.absolute),
+                        "change_pct": _json_number(c.relative_pct),
                         "beyond_tolerance": c.beyond,
                     }
                     for c in result.changes
                 ],
             },
             indent=2,
+            allow_nan=False,
         )
         + "\n"
     )

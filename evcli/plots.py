@@ -37,6 +37,12 @@ RUN_FIGURES = {
 TWO_PANEL_FIGURES = ("pedals.png", "speed_power.png")
 
 
+def plain_text(text: str) -> str:
+    """A user's text (a vehicle or cycle name) as matplotlib shows it literally: ``$`` would start
+    mathtext, and a name like ``EV $\\foo$`` would crash the drawing."""
+    return text.replace("$", r"\$")
+
+
 def _png(fig) -> bytes:
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
@@ -130,7 +136,7 @@ def run_figure_jobs(outcome) -> dict[str, tuple]:
         "motor_torque_nm",
     ]
     traces = {m: {k: outcome.trace(m)[k] for k in needed} for m in outcome.results}
-    label = f"{outcome.spec.name} on {outcome.cycle.name}"
+    label = plain_text(f"{outcome.spec.name} on {outcome.cycle.name}")
     method = "forward" if "forward" in outcome.results else "backward"
     grid = outcome.results[method].grid
     band = epa_band_mps(grid.speed_mps, grid.time_step_s)
@@ -291,7 +297,7 @@ def batch_figure(documents: list[dict]) -> bytes:
                 width,
                 color=palette[i % len(palette)],
                 alpha=1.0 if method == "forward" else 0.55,
-                label=f"{vehicle} ({method})",
+                label=plain_text(f"{vehicle} ({method})"),
             )
             for bar, bad in zip(bars, invalid, strict=True):
                 if bad:

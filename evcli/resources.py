@@ -11,6 +11,12 @@ from evcli.errors import ConfigError
 _PACKAGE_DIR = Path(__file__).resolve().parent
 
 
+def readable(text: str) -> str:
+    """A path or name as text that can be written anywhere: bytes of a file name that are not
+    UTF-8 (Python carries them as lone surrogates) are shown as ``\\xff`` escapes."""
+    return text.encode("utf-8", "surrogateescape").decode("utf-8", "backslashreplace")
+
+
 def bundled_dir(kind: str) -> Path:
     """Folder of bundled ``cycles`` or ``configs``."""
     packaged = _PACKAGE_DIR / "data" / kind

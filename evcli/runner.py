@@ -12,6 +12,7 @@ from evcli.engine.assembly import assemble, kind_groups
 from evcli.engine.run import DEFAULT_EXECUTOR, METHODS, BatchResult, cycle_grid, simulate
 from evcli.engine.summary import SHORTFALL_TOLERANCE_N
 from evcli.engine.validity import EPA_TOLERATED_EXCURSION_S, SHORTFALL_TOLERATED_S, invalid_because
+from evcli.resources import readable
 from evcli.spec import VehicleSpec
 
 
@@ -78,7 +79,7 @@ def run_vehicles(
             m: simulate(m, vehicle, driver, cycle_grid(m, cycle, time_step_s), executor=executor) for m in methods
         }
         for position, index in enumerate(group):
-            outcome = RunOutcome(specs[index], config_labels[index], cycle, results, position)
+            outcome = RunOutcome(specs[index], readable(config_labels[index]), cycle, results, position)
             outcome.method_problems = validity_problems(outcome)
             outcomes[index] = outcome
     return outcomes

@@ -17,14 +17,33 @@ from pathlib import Path
 from typing import Annotated, Any, Literal, Union
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag, ValidationError, model_validator
+from pydantic import (
+    BaseModel,
+    BeforeValidator,
+    ConfigDict,
+    Discriminator,
+    Field,
+    StrictBool,
+    Tag,
+    ValidationError,
+    model_validator,
+)
 
 from evcli.errors import ConfigError
 
-Positive = Annotated[float, Field(gt=0)]
-NonNegative = Annotated[float, Field(ge=0)]
-Percent = Annotated[float, Field(ge=0, le=100)]
-EfficiencyPct = Annotated[float, Field(gt=0, le=100)]
+
+def _not_a_boolean(value: Any) -> Any:
+    """A number field takes numbers: YAML's ``yes``/``true`` is not 1 (pydantic would take it)."""
+    if isinstance(value, bool):
+        raise ValueError(f"expected a number, not a true/false value (got {value})")
+    return value
+
+
+Number = Annotated[float, BeforeValidator(_not_a_boolean)]
+Positive = Annotated[Number, Field(gt=0)]
+NonNegative = Annotated[Number, Field(ge=0)]
+Percent = Annotated[Number, Field(ge=0, le=100)]
+EfficiencyPct = Annotated[Number, Field(gt=0, le=100)]
 
 
 class SpecModel(BaseModel):
@@ -153,7 +172,7 @@ class PidDriverSpec(SpecModel):
     kp_per_mps: NonNegative = Field(le=100, description="Proportional gain [pedal per m/s of speed error]")
     ki_per_m: NonNegative = Field(le=100, description="Integral gain [pedal per m of integrated speed error]")
     kd_s_per_m: NonNegative = Field(le=100, description="Derivative gain [pedal per m/s^2 of error rate]")
-    feedforward: bool = Field(description="Add the pedal that the cycle's own demand needs (anticipation)")
+    feedforward: StrictBool = Field(description="Add the pedal that the cycle's own demand needs (anticipation)")
 
 
 class SimulationSpec(SpecModel):

@@ -34,7 +34,7 @@ from evcli.engine.validity import REASONS, invalid_because, is_valid
 from evcli.errors import EvsimError
 from evcli.output import SWEEP_SCHEMA
 from evcli.report import trace_csv
-from evcli.resources import config_path
+from evcli.resources import config_path, readable
 from evcli.spec import VehicleSpec, _format_error, flatten_spec, load_spec
 
 COMPILE_NOTICE = "compiling the simulation kernel (once after an install or an update: a few seconds)"
@@ -232,7 +232,7 @@ def make_plan(
         raise SweepError(f"--vary {sorted(p for p in paths if paths.count(p) > 1)[0]}: given twice")
     if samples is not None and samples < 1:
         raise SweepError(f"--samples {samples}: expected a whole number >= 1")
-    return SweepPlan(config_label, spec, cycle, tuple(methods), varies, samples, seed)
+    return SweepPlan(readable(config_label), spec, cycle, tuple(methods), varies, samples, seed)
 
 
 def run_sweep(
@@ -432,6 +432,9 @@ def _sweep_markdown(plan, table, valid, problems, results, figures=()) -> str:
     ]
     for method, usable in valid_results(valid, results).items():
         r = results[method]
+        if not r:  # no variant had a valid config: nothing was simulated
+            lines += [f"No {method} variant was simulated: every one has an invalid config (below).", ""]
+            continue
         lines += [_exclusions(method, valid, r), ""] if "valid" in r else []
         rows = []
         for key in KEY_METRICS:

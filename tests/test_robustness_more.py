@@ -1,0 +1,72 @@
+"""Robustness, round two (issue 14): each case a test, with its exit code and its one line."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import pytest
+
+from tests.conftest import FOCUS_YAML, focus_sweep, invoke
+
+
+@pytest.mark.parametrize(
+    ("old", "new"),
+    [("  mass_kg: 1700 ", "  mass_kg: yes "), ("efficiency_pct: 97 ", "efficiency_pct: true ")],
+)
+def test_booleans_are_not_numbers(tmp_path, old, new):
+    config = tmp_path / "bool.yaml"
+    config.write_text(FOCUS_YAML.read_text().replace(old, new, 1))
+    result = invoke("validate", config)
+    assert result.exit_code == 2
+    assert "expected a number, not a true/false value (got True)" in result.stderr
+
+
+def test_a_string_is_not_a_boolean(tmp_path):
+    config = tmp_path / "on.yaml"
+    config.write_text(FOCUS_YAML.read_text().replace("feedforward: false ", "feedforward: 'on' "))
+    result = invoke("validate", config)
+    assert result.exit_code == 2 and "driver.feedforward" in result.stderr
+
+
+def test_mathtext_in_a_vehicle_name_is_drawn_literally(tmp_path):
+    config = tmp_path / "m.yaml"
+    config.write_text(FOCUS_YAML.read_text().replace("name: Ford Focus Electric 2013", "name: 'EV $\\foo$'"))
+    result = invoke("run", config, "--cycle", "ece15", "--out", tmp_path / "out", "--plots")
+    assert result.exit_code == 0, result.output
+    assert len(list((tmp_path / "out").glob("*.png"))) == 8
+
+
+def test_a_config_file_name_that_is_not_utf8_is_shown_escaped(tmp_path):
+    import os
+
+    name = os.fsdecode(b"\xff.yaml")
+    config = tmp_path / name
+    config.write_text(FOCUS_YAML.read_text())
+    result = invoke("run", config, "--cycle", "ece15", "--out", tmp_path / "out")
+    assert result.exit_code == 0, result.output
+    assert "\\xff.yaml" in (tmp_path / "out" / "report.md").read_text()
+    assert "\\xff.yaml" in json.loads((tmp_path / "out" / "summary.json").read_text())["vehicle"]["config"]
+
+
+def test_a_sweep_whose_every_variant_is_invalid_says_so(tmp_path):
+    out = tmp_path / "sweep"
+    result = invoke(*focus_sweep("battery.soc_min_pct=90,91"), "--out", out)
+    assert result.exit_code == 0, result.output
+    assert "0 of 2 variants simulated" in result.output
+    assert "No backward variant was simulated" in (out / "sweep.md").read_text()
+
+
+def test_diff_catches_a_figure_that_became_nan_and_writes_only_json(tmp_path):
+    assert invoke("run", FOCUS_YAML, "--cycle", "ece15", "--out", tmp_path / "a").exit_code == 0
+    summary = json.loads((tmp_path / "a" / "summary.json").read_text())
+    (tmp_path / "b").mkdir()
+    summary["methods"]["forward"]["distance_km"] = math.nan
+    summary["methods"]["backward"]["motor_loss_kwh"] = 1e308
+    (tmp_path / "b" / "summary.json").write_text(json.dumps(summary))
+    result = invoke("diff", tmp_path / "a", tmp_path / "b", "--format", "json")
+    assert result.exit_code == 1
+    report = json.loads(result.output)  # strict JSON: no NaN, no Infinity
+    beyond = {(c["method"], c["metric"]) for c in report["changes"] if c["beyond_tolerance"]}
+    assert beyond == {("forward", "distance_km"), ("backward", "motor_loss_kwh")}
+    assert "NaN" not in result.output and "Infinity" not in result.output
