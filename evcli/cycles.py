@@ -22,7 +22,7 @@ import numpy as np
 
 from evcli import units
 from evcli.errors import CycleError
-from evcli.resources import bundled_dir
+from evcli.resources import bundled_dir, read_input
 
 SPEED_COLUMNS = {"speed_kmh": units.kmh_to_mps, "speed_mps": lambda v: v, "speed_mph": units.mph_to_mps}
 KNOWN_COLUMNS = ["time_s", *SPEED_COLUMNS, "grade_pct"]
@@ -129,6 +129,9 @@ def resolve_cycle(name_or_path: str) -> DriveCycle:
     raise CycleError(f"unknown cycle '{name_or_path}'{hint} (bundled: {', '.join(names)}; or give a CSV path)")
 
 
+MAX_CYCLE_BYTES = 256_000_000  # a day of 10 Hz logging is ~14 MB; more is not a drive cycle
+
+
 def load_cycle_csv(path: Path | str, name: str | None = None) -> DriveCycle:
     """Read and validate a cycle CSV (format in the module docstring); errors name file and row.
 
@@ -136,14 +139,7 @@ def load_cycle_csv(path: Path | str, name: str | None = None) -> DriveCycle:
     steps and gaps are noted (the engines interpolate linearly onto their own grid).
     """
     path = Path(path)
-    try:
-        raw = path.read_bytes()
-    except FileNotFoundError:
-        raise CycleError(f"{path}: cycle file not found") from None
-    except IsADirectoryError:
-        raise CycleError(f"{path}: is a folder, expected a cycle CSV file") from None
-    except OSError as exc:
-        raise CycleError(f"{path}: cannot read cycle ({exc.strerror or exc})") from None
+    raw = read_input(path, MAX_CYCLE_BYTES, "cycle CSV", CycleError)
     try:
         text = raw.decode("utf-8-sig")
     except UnicodeDecodeError as exc:

@@ -4,11 +4,41 @@ An installed wheel carries them as package data under ``evcli/data/``; an editab
 source checkout) reads them from the repository's top-level ``cycles/`` and ``configs/``.
 """
 
+import os
+import stat
 from pathlib import Path
 
-from evcli.errors import ConfigError
+from evcli.errors import ConfigError, EvsimError
 
 _PACKAGE_DIR = Path(__file__).resolve().parent
+
+
+def read_input(path: Path, limit_bytes: int, kind: str, error: type[EvsimError]) -> bytes:
+    """The bytes of an input file evsim reads (a config, a sweep, a cycle), at most
+    ``limit_bytes``; everything else is ``error`` with one line: a missing file, a folder, a
+    device, a pipe or a socket (opened without blocking, refused before any read), a file too
+    large, or the OS's reason."""
+    try:
+        descriptor = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
+    except FileNotFoundError:
+        raise error(f"{path}: {kind} file not found") from None
+    except IsADirectoryError:
+        raise error(f"{path}: is a folder, expected a {kind} file") from None
+    except OSError as exc:
+        raise error(f"{path}: cannot read ({exc.strerror or exc})") from None
+    with os.fdopen(descriptor, "rb") as file:
+        mode = os.fstat(file.fileno()).st_mode
+        if stat.S_ISDIR(mode):
+            raise error(f"{path}: is a folder, expected a {kind} file")
+        if not stat.S_ISREG(mode):
+            raise error(f"{path}: is not a regular file (a device, a pipe or a socket); expected a {kind} file")
+        try:
+            data = file.read(limit_bytes + 1)
+        except OSError as exc:
+            raise error(f"{path}: cannot read ({exc.strerror or exc})") from None
+    if len(data) > limit_bytes:
+        raise error(f"{path}: larger than {limit_bytes} bytes; evsim reads {kind} files of at most that")
+    return data
 
 
 def readable(text: str) -> str:
@@ -27,7 +57,11 @@ def config_path(name_or_path: str | Path) -> Path:
     """A config file by path, or a bundled config by bare name (``focus``)."""
     text = str(name_or_path)
     path = Path(text)
-    if path.exists() or "/" in text or path.suffix:
+    try:
+        exists = path.exists()
+    except OSError:  # a name the OS cannot even look up (too long, say): the reader says why
+        exists = True
+    if exists or "/" in text or path.suffix:
         return path
     bundled = bundled_dir("configs") / f"{text}.yaml"
     if bundled.exists():

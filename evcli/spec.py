@@ -30,6 +30,7 @@ from pydantic import (
 )
 
 from evcli.errors import ConfigError
+from evcli.resources import read_input
 
 
 def _not_a_boolean(value: Any) -> Any:
@@ -410,20 +411,11 @@ def read_yaml(path: Path | str) -> Any:
     """Parse a YAML file evsim reads (a config or a sweep) with the guarded safe loader: size limit,
     no object-constructing tags, duplicate keys and alias bombs refused; errors are one line."""
     path = Path(path)
+    raw = read_input(path, MAX_CONFIG_BYTES, "YAML", ConfigError)
     try:
-        if path.stat().st_size > MAX_CONFIG_BYTES:
-            raise ConfigError(
-                f"{path}: {path.stat().st_size} bytes; evsim reads YAML of at most {MAX_CONFIG_BYTES} bytes"
-            )
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ConfigError(f"{path}: config file not found") from None
-    except IsADirectoryError:
-        raise ConfigError(f"{path}: is a folder, expected a YAML file") from None
+        text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:
         raise ConfigError(f"{path}: not UTF-8 text (byte {exc.start}); expected a YAML file") from None
-    except OSError as exc:
-        raise ConfigError(f"{path}: cannot read ({exc.strerror or exc})") from None
     try:
         return yaml.load(text, Loader=_UniqueKeyLoader)  # a SafeLoader subclass: no tag constructs an object
     except yaml.MarkedYAMLError as exc:

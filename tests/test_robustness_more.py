@@ -70,3 +70,25 @@ def test_diff_catches_a_figure_that_became_nan_and_writes_only_json(tmp_path):
     beyond = {(c["method"], c["metric"]) for c in report["changes"] if c["beyond_tolerance"]}
     assert beyond == {("forward", "distance_km"), ("backward", "motor_loss_kwh")}
     assert "NaN" not in result.output and "Infinity" not in result.output
+
+
+@pytest.mark.parametrize("special", ["/dev/zero", "/dev/urandom", "fifo"])
+def test_special_files_are_refused_before_any_read(tmp_path, special):
+    """A device or a pipe is refused at once (the size limit cannot hold for them, and a FIFO would
+    block for ever): one line, exit 2, for a config and for a cycle alike."""
+    import os
+
+    if special == "fifo":
+        special = str(tmp_path / "f.yaml")
+        os.mkfifo(special)
+    config = invoke("validate", special)
+    assert config.exit_code == 2 and "is not a regular file" in config.stderr
+    cycle = invoke("run", FOCUS_YAML, "--cycle", special, "--out", tmp_path / "out")
+    assert cycle.exit_code == 2 and "is not a regular file" in cycle.stderr
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_path_too_long_for_the_os_is_one_line(tmp_path):
+    result = invoke("validate", "a" * 300 + ".yaml")
+    assert result.exit_code == 2 and result.stderr.count("\n") == 1
+    assert "cannot read (File name too long)" in result.stderr
