@@ -243,6 +243,9 @@ def batch(
         for path, spec in {str(p.config_label): p.spec for p in plans}.items():
             for warning in plausibility_warnings(spec, path):
                 typer.echo(f"evsim: warning: {warning}", err=True)
+        for cycle in {p.cycle.name: p.cycle for p in plans}.values():  # what the loader repaired
+            for note in cycle.notes:
+                typer.echo(f"evsim: note: {note}", err=True)
         with staged_folder(out, force) as (staging, replaced), _progress_bar(len(plans), quiet) as advance:
             _note_compiling(executor, quiet)
             documents = run_batch(plans, methods, staging, jobs, advance, plots=not no_plots, executor=executor.value)
@@ -331,6 +334,8 @@ def sweep(
             spec = spec_from_mapping(data, str(config_path))
             plan = make_plan(target, spec, cycle, vary or [], methods, samples, seed)
         target_out = out or Path("outputs") / f"{Path(plan.config_label).stem}-{plan.cycle.name}-sweep"
+        for note in plan.cycle.notes:  # what the loader repaired
+            typer.echo(f"evsim: note: {note}", err=True)
         if traces and not quiet:
             size_mb = trace_size_estimate_mb(plan, variant_count(plan))
             typer.echo(

@@ -94,6 +94,8 @@ def _read_json(path: Path) -> dict:
         raise DiffInputError(f"{path}: cannot read ({exc})") from None
     except ValueError as exc:
         raise DiffInputError(f"{path}: not valid JSON ({exc})") from None
+    except RecursionError:
+        raise DiffInputError(f"{path}: not an evsim summary (JSON nested too deep)") from None
     if not isinstance(data, dict):
         raise DiffInputError(f"{path}: not an evsim summary (expected a JSON object)")
     return data
@@ -162,9 +164,33 @@ def load_results(path_arg: str) -> ResultSet:
         raise DiffInputError(f"{path}: not an evsim summary (no schema {RUN_SCHEMA} or {BATCH_SCHEMA})")
     try:
         runs = {_run_key(d): RunRecord(_run_key(d), d) for d in documents}
-    except (KeyError, TypeError) as exc:
-        raise DiffInputError(f"{path}: malformed evsim summary (missing {exc})") from None
+        for record in runs.values():
+            _check_document(path, record)
+    except (KeyError, TypeError, AttributeError) as exc:
+        raise DiffInputError(f"{path}: malformed evsim summary (missing or wrong {exc})") from None
     return ResultSet(str(path_arg), runs, single)
+
+
+def _check_document(path: Path, record: RunRecord) -> None:
+    """Every part of a summary the diff reads is there and of its type: each method a mapping of
+    metric names to numbers (or null)."""
+    document = record.document
+    for part in ("vehicle", "cycle"):
+        if not isinstance(document.get(part), dict):
+            raise DiffInputError(f"{path}: {record.key}: malformed evsim summary ('{part}' missing)")
+    if not isinstance(document["vehicle"].get("config_sha256"), str | None) or "sha256" not in document["cycle"]:
+        raise DiffInputError(f"{path}: {record.key}: malformed evsim summary (a hash is missing)")
+    methods = document.get("methods")
+    if not isinstance(methods, dict) or not methods:
+        raise DiffInputError(f"{path}: {record.key}: malformed evsim summary ('methods' missing)")
+    for method, metrics in methods.items():
+        if not isinstance(metrics, dict):
+            raise DiffInputError(f"{path}: {record.key} ({method}): malformed evsim summary (not a mapping)")
+        for metric, value in metrics.items():
+            if value is not None and (isinstance(value, bool) or not isinstance(value, int | float)):
+                raise DiffInputError(
+                    f"{path}: {record.key} ({method}): {metric}: expected a number or null (got {value!r:.40})"
+                )
 
 
 def _defined(value) -> bool:

@@ -220,6 +220,14 @@ def check_sweep_file(path: Path, data) -> dict:
     return data
 
 
+def check_samples_and_seed(samples, seed, where: str) -> None:
+    """``samples`` None or a whole number >= 1, ``seed`` a whole number >= 0 (a boolean is neither)."""
+    if samples is not None and (isinstance(samples, bool) or not isinstance(samples, int) or samples < 1):
+        raise SweepError(f"{where}: samples: expected a whole number >= 1 (got {samples!r})")
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise SweepError(f"{where}: seed: expected a whole number >= 0 (got {seed!r})")
+
+
 def make_plan(
     config_label: str, spec: VehicleSpec, cycle_name: str, vary_texts: list[str], methods, samples, seed
 ) -> SweepPlan:
@@ -230,8 +238,7 @@ def make_plan(
     paths = [v.path for v in varies]
     if len(set(paths)) != len(paths):
         raise SweepError(f"--vary {sorted(p for p in paths if paths.count(p) > 1)[0]}: given twice")
-    if samples is not None and samples < 1:
-        raise SweepError(f"--samples {samples}: expected a whole number >= 1")
+    check_samples_and_seed(samples, seed, "--samples/--seed")
     return SweepPlan(readable(config_label), spec, cycle, tuple(methods), varies, samples, seed)
 
 
@@ -513,7 +520,6 @@ def plan_from_file(path: Path, data, methods_default) -> SweepPlan:
         raise SweepError(f"{path}: method: expected forward, backward or both (got {method!r})")
     samples = data.get("samples")
     seed = data.get("seed", 0)
-    if samples is not None and not isinstance(samples, int):
-        raise SweepError(f"{path}: samples: expected a whole number (got {samples!r})")
+    check_samples_and_seed(samples, seed, str(path))
     spec = load_spec(config_path(data["config"]))
     return make_plan(data["config"], spec, data["cycle"], data["vary"], methods, samples, seed)

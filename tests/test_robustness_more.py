@@ -92,3 +92,53 @@ def test_a_path_too_long_for_the_os_is_one_line(tmp_path):
     result = invoke("validate", "a" * 300 + ".yaml")
     assert result.exit_code == 2 and result.stderr.count("\n") == 1
     assert "cannot read (File name too long)" in result.stderr
+
+
+@pytest.mark.parametrize(
+    ("where", "expected"),
+    [
+        (["--samples", "5", "--seed", "-1"], "seed: expected a whole number >= 0 (got -1)"),
+        (["--samples", "0"], "samples: expected a whole number >= 1 (got 0)"),
+    ],
+)
+def test_sweep_samples_and_seed_are_checked(tmp_path, where, expected):
+    result = invoke(*focus_sweep("body.mass_kg=1500:1700:3"), *where, "--out", tmp_path / "o")
+    assert result.exit_code == 2 and expected in result.stderr and not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize(("line", "expected"), [("seed: abc", "(got 'abc')"), ("seed: 1.5", "(got 1.5)"),
+                                                 ("samples: true", "(got True)")])  # fmt: skip
+def test_a_sweep_file_s_samples_and_seed_are_checked(tmp_path, line, expected):
+    sweep = tmp_path / "s.yaml"
+    sweep.write_text(f"config: {FOCUS_YAML}\ncycle: ece15\nvary:\n  body.mass_kg: 1500:1700:3\n{line}\n")
+    result = invoke("sweep", sweep, "--out", tmp_path / "o")
+    assert result.exit_code == 2 and f"{sweep}:" in result.stderr and expected in result.stderr
+
+
+def test_batch_and_sweep_report_what_the_cycle_loader_repaired(tmp_path):
+    cycle = tmp_path / "dup.csv"
+    cycle.write_text("time_s,speed_kmh\n0,0\n1,10\n1,10\n2,20\n3,0\n")
+    note = "1 duplicate row(s) dropped"
+    assert note in invoke("batch", FOCUS_YAML, "--cycles", cycle, "--out", tmp_path / "b").stderr
+    assert note in invoke("sweep", FOCUS_YAML, "--cycle", cycle, "--vary", "body.mass_kg=1500,1700",
+                          "--out", tmp_path / "s").stderr  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    "tamper",
+    ["metric is text", "methods deleted", "cycle hash deleted", "nested deep"],
+)
+def test_diff_refuses_tampered_summaries_in_one_line(tmp_path, tamper):
+    assert invoke("run", FOCUS_YAML, "--cycle", "ece15", "--out", tmp_path / "a").exit_code == 0
+    summary = json.loads((tmp_path / "a" / "summary.json").read_text())
+    (tmp_path / "b").mkdir()
+    if tamper == "metric is text":
+        summary["methods"]["forward"]["distance_km"] = "abc"
+    elif tamper == "methods deleted":
+        del summary["methods"]
+    elif tamper == "cycle hash deleted":
+        del summary["cycle"]["sha256"]
+    text = "[" * 100_000 + "]" * 100_000 if tamper == "nested deep" else json.dumps(summary)
+    (tmp_path / "b" / "summary.json").write_text(text)
+    result = invoke("diff", tmp_path / "a", tmp_path / "b")
+    assert result.exit_code == 2 and result.stderr.startswith("evsim: error: ") and result.stderr.count("\n") == 1
