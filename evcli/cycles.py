@@ -80,7 +80,13 @@ class DriveCycle:
         The step is shortened so that a whole number of steps spans the cycle exactly.
         """
         duration_s = self.duration_s
-        steps = max(int(np.ceil(duration_s / time_step_s - 1e-9)), 1)
+        wanted = duration_s / time_step_s
+        if not wanted <= MAX_GRID_STEPS:  # also catches an overflow to inf
+            raise CycleError(
+                f"{self.name}: {duration_s:g} s at {time_step_s:g} s a step is {wanted:.3g} steps; evsim runs at most "
+                f"{MAX_GRID_STEPS:,} a cycle (raise simulation.time_step_s or shorten the cycle)"
+            )
+        steps = max(int(np.ceil(wanted - 1e-9)), 1)
         dt_s = duration_s / steps if duration_s > 0 else time_step_s
         time_s = self.time_s[0] + dt_s * np.arange(steps + 1)
         speed_mps = np.interp(time_s, self.time_s, self.speed_mps)
@@ -129,6 +135,7 @@ def resolve_cycle(name_or_path: str) -> DriveCycle:
     raise CycleError(f"unknown cycle '{name_or_path}'{hint} (bundled: {', '.join(names)}; or give a CSV path)")
 
 
+MAX_GRID_STEPS = 20_000_000  # 23 days at 0.1 s: a limit on the work (and memory) one run may ask for
 MAX_CYCLE_BYTES = 256_000_000  # a day of 10 Hz logging is ~14 MB; more is not a drive cycle
 
 

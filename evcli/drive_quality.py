@@ -17,7 +17,9 @@ EPA_WINDOW_S = 1.0
 
 def epa_band_mps(schedule_speed_mps: np.ndarray, time_step_s: float) -> tuple[np.ndarray, np.ndarray]:
     """(lower, upper) EPA speed band on a uniform grid of the schedule  [m/s], shape like the input."""
-    half = max(round(EPA_WINDOW_S / time_step_s), 0)
+    # a window wider than the schedule covers all of it: no need to pad further (a 1e-9 s step
+    # would otherwise ask for a pad of a billion samples)
+    half = min(max(round(EPA_WINDOW_S / time_step_s), 0), len(schedule_speed_mps))
     padded = np.pad(schedule_speed_mps, half, mode="edge")
     windows = sliding_window_view(padded, 2 * half + 1)
     lower = np.maximum(windows.min(axis=1) - EPA_TOLERANCE_MPS, 0.0)

@@ -16,6 +16,7 @@ import difflib
 import io
 import itertools
 import json
+import math
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
@@ -37,6 +38,7 @@ from evcli.report import trace_csv
 from evcli.resources import config_path, readable
 from evcli.spec import VehicleSpec, _format_error, flatten_spec, load_spec
 
+MAX_SWEEP_VARIANTS = 10_000_000  # a limit on the work (and the table's memory) one sweep may ask for
 COMPILE_NOTICE = "compiling the simulation kernel (once after an install or an update: a few seconds)"
 # variants per engine call: bounds the memory (summaries only: a few hundred bytes a variant)
 CHUNK_VEHICLES = {"forward": 2_048, "backward": 20_480}
@@ -121,6 +123,8 @@ def parse_vary(text: str, spec: VehicleSpec) -> Vary:
             raise SweepError(f"{where}: count '{parts[2].strip()}' is not a whole number") from None
         if count < 1:
             raise SweepError(f"{where}: the range has no points (count {count}); give a count >= 1")
+        if count > MAX_SWEEP_VARIANTS:
+            raise SweepError(f"{where}: {count:,} points; a sweep has at most {MAX_SWEEP_VARIANTS:,} variants")
         values = np.linspace(start, stop, count)
         is_range = True
     else:
@@ -239,6 +243,9 @@ def make_plan(
     if len(set(paths)) != len(paths):
         raise SweepError(f"--vary {sorted(p for p in paths if paths.count(p) > 1)[0]}: given twice")
     check_samples_and_seed(samples, seed, "--samples/--seed")
+    count = samples if samples is not None else math.prod(len(v.values) for v in varies)
+    if count > MAX_SWEEP_VARIANTS:
+        raise SweepError(f"the sweep has {count:,} variants; a sweep has at most {MAX_SWEEP_VARIANTS:,}")
     return SweepPlan(readable(config_label), spec, cycle, tuple(methods), varies, samples, seed)
 
 

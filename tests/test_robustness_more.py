@@ -142,3 +142,33 @@ def test_diff_refuses_tampered_summaries_in_one_line(tmp_path, tamper):
     (tmp_path / "b" / "summary.json").write_text(text)
     result = invoke("diff", tmp_path / "a", tmp_path / "b")
     assert result.exit_code == 2 and result.stderr.startswith("evsim: error: ") and result.stderr.count("\n") == 1
+
+
+def test_work_beyond_the_limits_is_refused_before_any_simulation(tmp_path):
+    """Values inside the documented bounds that would ask for impossible work or memory: a one-line
+    error with the figure and the limit, exit 2, nothing written (row 6)."""
+    tiny = tmp_path / "tiny.yaml"
+    tiny.write_text(FOCUS_YAML.read_text().replace("time_step_s: 0.1 ", "time_step_s: 1.0e-9 "))
+    long_cycle = tmp_path / "long.csv"
+    long_cycle.write_text("time_s,speed_kmh\n0,0\n1e300,100\n")
+    cases = [
+        (["run", tiny, "--cycle", "udds"], "evsim runs at most 20,000,000 a cycle"),
+        (["run", FOCUS_YAML, "--cycle", long_cycle], "evsim runs at most 20,000,000 a cycle"),
+        ([*focus_sweep("body.mass_kg=1500:1900:1000000000")], "a sweep has at most 10,000,000 variants"),
+        (
+            [*focus_sweep("body.mass_kg=1500:1900:10000", "road_load.drag_coefficient=0.2:0.3:10000")],
+            "the sweep has 100,000,000 variants",
+        ),
+    ]
+    for args, expected in cases:
+        result = invoke(*args, "--out", tmp_path / "out")
+        assert result.exit_code == 2 and expected in result.stderr and result.stderr.count("\n") == 1, args
+        assert not (tmp_path / "out").exists()
+
+
+def test_a_cycle_of_a_nanosecond_runs_without_asking_for_a_billion_samples(tmp_path):
+    """The EPA band's +/-1 s window on a 1e-9 s step is the whole schedule, not a pad of 1e9."""
+    cycle = tmp_path / "short.csv"
+    cycle.write_text("time_s,speed_kmh\n0,0\n1e-9,100\n")
+    result = invoke("run", FOCUS_YAML, "--cycle", cycle, "--out", tmp_path / "out")
+    assert result.exit_code in (0, 1) and (tmp_path / "out" / "summary.json").is_file()

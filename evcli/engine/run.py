@@ -8,12 +8,14 @@ import numpy as np
 
 from evcli.cycles import CycleGrid, DriveCycle
 from evcli.engine.executors import EXECUTORS, run, schedule_of
-from evcli.engine.records import Vehicle
+from evcli.engine.records import TRACE_COLUMNS, Vehicle
 from evcli.engine.summary import summary_from_totals
 from evcli.engine.totals import TOTALS
 from evcli.engine.trace import Trace
+from evcli.errors import SimulationError
 
 METHODS = ("backward", "forward")
+MAX_TRACE_BYTES = 4 * 2**30  # the traces one simulation may hold in memory
 DEFAULT_EXECUTOR = EXECUTORS[0]
 
 
@@ -57,6 +59,14 @@ def simulate(
     executor: str = DEFAULT_EXECUTOR,
 ) -> BatchResult:
     """Simulate N vehicles (their component and driver records) with ``method``."""
+    if keep_traces:
+        trace_bytes = len(vehicle.body) * (grid.steps + 1) * len(TRACE_COLUMNS) * 8
+        if trace_bytes > MAX_TRACE_BYTES:
+            raise SimulationError(
+                f"{grid.cycle.name}: the traces of {len(vehicle.body)} vehicle(s) over {grid.steps:,} steps would take "
+                f"{trace_bytes / 2**30:.1f} GiB; evsim holds at most {MAX_TRACE_BYTES / 2**30:g} GiB "
+                "(raise simulation.time_step_s, shorten the cycle, or sweep without --traces)"
+            )
     totals, rows = run(executor, method, vehicle, driver, schedule_of(grid), keep_traces)
     named = {name: totals[:, i] for i, name in enumerate(TOTALS)}
     trace = Trace(method, grid, rows, named["driven_rows"].astype(int)) if keep_traces else None
