@@ -26,15 +26,32 @@ SWEEP_SCHEMA = "evsim.sweep/1"
 _MARKERS = {"summary.json": RUN_SCHEMA, "batch.json": BATCH_SCHEMA, "sweep.json": SWEEP_SCHEMA}
 
 
+MANIFEST = ".evsim-files"  # every file evsim wrote into a result folder, one relative path a line
+
+
 def is_evsim_folder(path: Path) -> bool:
-    """True if ``path`` holds a run or batch written by evsim."""
+    """True if ``path`` holds a run, batch or sweep written by evsim (its summary file and its
+    manifest)."""
     for name, schema in _MARKERS.items():
         try:
             if json.loads((path / name).read_text()).get("schema") == schema:
-                return True
+                return (path / MANIFEST).is_file()
         except (OSError, ValueError, AttributeError):
             continue
     return False
+
+
+def _files_below(folder: Path) -> set[str]:
+    return {str(p.relative_to(folder)) for p in folder.rglob("*") if not p.is_dir()}
+
+
+def foreign_files(path: Path) -> list[str]:
+    """The files in an evsim result folder that evsim did not write (not in its manifest)."""
+    try:
+        written = set((path / MANIFEST).read_text(encoding="utf-8").splitlines())
+    except (OSError, UnicodeDecodeError):
+        return sorted(_files_below(path))
+    return sorted(_files_below(path) - written - {MANIFEST})
 
 
 def _umask() -> int:
@@ -76,6 +93,13 @@ def staged_folder(target: Path, force: bool = False) -> Iterator[tuple[Path, lis
                 f"{target}: folder exists and does not hold evsim results; "
                 "pass --force to replace it, or choose another --out"
             )
+        foreign = foreign_files(target) if is_evsim_folder(target) and not force else []
+        if foreign:
+            shown = ", ".join(foreign[:3]) + (f" and {len(foreign) - 3} more" if len(foreign) > 3 else "")
+            raise OutputError(
+                f"{target}: holds files evsim did not write ({shown}); move them, pass --force to replace "
+                "the folder (them included), or choose another --out"
+            )
     try:
         target.parent.mkdir(parents=True, exist_ok=True)
         staging = Path(tempfile.mkdtemp(prefix=f".{target.name}.tmp-", dir=target.parent))
@@ -84,6 +108,7 @@ def staged_folder(target: Path, force: bool = False) -> Iterator[tuple[Path, lis
         raise OutputError(f"{target}: cannot write output ({exc.strerror or exc})") from None
     try:
         yield staging, replaced
+        (staging / MANIFEST).write_text("".join(f"{name}\n" for name in sorted(_files_below(staging))))
         if replaced[0]:
             old = Path(tempfile.mkdtemp(prefix=f".{target.name}.old-", dir=target.parent))
             os.rename(target, old / target.name)

@@ -18,7 +18,9 @@ def test_run_writes_traces_report_and_summary(tmp_path):
     out = tmp_path / "focus-udds"
     result = invoke("run", FOCUS_YAML, "--cycle", "udds", "--out", out)
     assert result.exit_code == 0, result.output
-    assert sorted(p.name for p in out.iterdir()) == ["backward.csv", "forward.csv", "report.md", "summary.json"]
+    written = ["backward.csv", "forward.csv", "report.md", "summary.json"]
+    assert sorted(p.name for p in out.iterdir()) == [".evsim-files", *written]
+    assert (out / ".evsim-files").read_text().split() == written  # the manifest of what evsim wrote
     for method in ("backward", "forward"):
         header = (out / f"{method}.csv").read_text().splitlines()[0]
         assert header.split(",") == TRACE_COLUMNS

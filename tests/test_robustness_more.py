@@ -172,3 +172,23 @@ def test_a_cycle_of_a_nanosecond_runs_without_asking_for_a_billion_samples(tmp_p
     cycle.write_text("time_s,speed_kmh\n0,0\n1e-9,100\n")
     result = invoke("run", FOCUS_YAML, "--cycle", cycle, "--out", tmp_path / "out")
     assert result.exit_code in (0, 1) and (tmp_path / "out" / "summary.json").is_file()
+
+
+def test_replacing_a_result_folder_never_deletes_files_evsim_did_not_write(tmp_path):
+    """Row 12: a note left in a run folder, an input CSV kept in --out, or a folder that only
+    looks like a result: evsim refuses to replace them (exit 2) and they stay."""
+    out = tmp_path / "out"
+    args = ["run", FOCUS_YAML, "--cycle", "ece15", "--out", out]
+    assert invoke(*args).exit_code == 0
+    assert invoke(*args).exit_code == 0  # its own files only: replaced
+    (out / "notes.txt").write_text("mine")
+    refused = invoke(*args)
+    assert refused.exit_code == 2 and "holds files evsim did not write (notes.txt)" in refused.stderr
+    assert (out / "notes.txt").read_text() == "mine"
+    fake = tmp_path / "fake"
+    fake.mkdir()
+    (fake / "summary.json").write_text('{"schema": "evsim.run/1"}')
+    (fake / "data.csv").write_text("precious")
+    assert invoke("run", FOCUS_YAML, "--cycle", "ece15", "--out", fake).exit_code == 2
+    assert (fake / "data.csv").read_text() == "precious"
+    assert invoke(*args, "--force").exit_code == 0 and not (out / "notes.txt").exists()  # asked for
