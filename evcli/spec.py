@@ -429,6 +429,13 @@ def read_yaml(path: Path | str) -> Any:
         raise ConfigError(f"{path}: {where}{kind}: {exc.problem or exc.context}") from None
     except yaml.YAMLError as exc:  # e.g. a reader error (a control character): one line all the same
         raise ConfigError(f"{path}: YAML error: {' '.join(str(exc).split())}") from None
+    except RecursionError:
+        raise ConfigError(f"{path}: YAML nested too deep for a config") from None
+    except TypeError as exc:  # a mapping key that is itself a list or a mapping
+        raise ConfigError(f"{path}: YAML error: a key that is not a plain value ({exc})") from None
+    except ValueError as exc:  # an integer of more than 4300 digits, say
+        reason = " ".join(str(exc).split()[:8])
+        raise ConfigError(f"{path}: YAML error: a value evsim cannot read ({reason} ...)") from None
 
 
 def flatten_spec(spec: VehicleSpec) -> dict[str, Any]:

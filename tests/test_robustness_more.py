@@ -192,3 +192,20 @@ def test_replacing_a_result_folder_never_deletes_files_evsim_did_not_write(tmp_p
     assert invoke("run", FOCUS_YAML, "--cycle", "ece15", "--out", fake).exit_code == 2
     assert (fake / "data.csv").read_text() == "precious"
     assert invoke(*args, "--force").exit_code == 0 and not (out / "notes.txt").exists()  # asked for
+
+
+@pytest.mark.parametrize(
+    ("text", "expected"),
+    [
+        ("x: " + "[" * 5000 + "]" * 5000 + "\n", "YAML nested too deep"),
+        ("name: x\n? [a, b]\n: 1\n", "a key that is not a plain value"),
+        ("name: " + "9" * 5000 + "\n", "a value evsim cannot read"),
+    ],
+    ids=["deep nesting", "unhashable key", "5000-digit integer"],
+)
+def test_yaml_beyond_a_config_is_one_line(tmp_path, text, expected):
+    """Row 2: YAML that the loader itself cannot take is evsim's one-line error, exit 2."""
+    config = tmp_path / "c.yaml"
+    config.write_text(text)
+    result = invoke("validate", config)
+    assert result.exit_code == 2 and expected in result.stderr and result.stderr.count("\n") == 1
