@@ -137,6 +137,9 @@ def run_figure_jobs(outcome) -> dict[str, tuple]:
     ]
     traces = {m: {k: outcome.trace(m)[k] for k in needed} for m in outcome.results}
     label = plain_text(f"{outcome.spec.name} on {outcome.cycle.name}")
+    invalid = [m for m in outcome.results if not outcome.method_valid(m)]
+    if invalid:  # a figure of an invalid result says so in its title
+        label += f" (not a valid {' or '.join(invalid)} result)"
     method = "forward" if "forward" in outcome.results else "backward"
     grid = outcome.results[method].grid
     band = epa_band_mps(grid.speed_mps, grid.time_step_s)
