@@ -80,3 +80,15 @@ def test_both_methods_agree_on_the_cruise_range(focus):
     backward = run_one(focus, cruise, "backward", keep_traces=False)[0]["range_km"]
     forward = run_one(focus, cruise, "forward", keep_traces=False)[0]["range_km"]
     assert forward == pytest.approx(backward, rel=0.005)
+
+
+def test_a_coarsely_sampled_schedule_still_stops_at_the_floor(focus):
+    """A cruise given as two samples two hours apart: the backward method resamples it (at the
+    configured step) instead of taking one two-hour step, so the SOC stops at the floor there too."""
+    import evcli
+
+    cruise = evcli.load_cycle(time_s=[0.0, 7200.0], speed_mps=[100 / 3.6, 100 / 3.6], name="cruise")
+    result = evcli.simulate(focus, cruise)
+    backward, forward = result.summary("backward"), result.summary("forward")
+    assert backward["final_soc_pct"] > focus.battery.soc_min_pct - 0.01
+    assert backward["range_km"] == pytest.approx(forward["range_km"], rel=0.005)

@@ -38,14 +38,20 @@ class BatchResult:
         return {name: float(values[index]) for name, values in self.summary.items()}
 
 
+BACKWARD_NATIVE_MAX_STEP_S = 1.0  # a schedule sampled more coarsely is resampled at the configured step
+
+
 def cycle_grid(method: str, cycle: DriveCycle, time_step_s: float) -> CycleGrid:
     """The grid a method runs on: the forward loop at the configured step; the backward method on
-    the cycle's own samples when they are evenly spaced (the quasi-static method needs no finer
-    step: each step's mean speed and acceleration integrate the schedule's kinetic energy
-    exactly), else at the configured step."""
+    the cycle's own samples when they are evenly spaced and at most BACKWARD_NATIVE_MAX_STEP_S
+    apart (the quasi-static method needs no finer step: each step's mean speed and acceleration
+    integrate the schedule's kinetic energy exactly), else at the configured step. A coarser
+    schedule is resampled so that a step stays short against what the battery can give: the
+    step that reaches the SOC floor is the last one driven, and a step of an hour would take the
+    SOC far below it."""
     if method == "backward":
         native_s = cycle.uniform_step_s()
-        if native_s is not None:
+        if native_s is not None and native_s <= BACKWARD_NATIVE_MAX_STEP_S:
             return cycle.on_grid(native_s)
     return cycle.on_grid(time_step_s)
 
