@@ -25,7 +25,7 @@ from evcli.diff import diff_json, diff_markdown, diff_results, load_results
 from evcli.drawing import drawing_pool
 from evcli.engine.executors import kernel_is_compiled
 from evcli.errors import EvsimError
-from evcli.output import staged_folder, write_files, write_folder
+from evcli.output import check_writable, staged_folder, write_files, write_folder
 from evcli.report import fmt_figure, run_folder_files
 from evcli.runner import run_vehicle
 from evcli.spec import flatten_spec, load_spec, plausibility_warnings, read_yaml, spec_from_mapping
@@ -161,6 +161,7 @@ def run(
         drive_cycle = resolve_cycle(cycle)
         methods = method.engines
         target = out if out is not None else Path("outputs") / f"{config_path.stem}-{drive_cycle.name}"
+        check_writable(target)  # before the simulation, not after it
         pool = None if no_plots else drawing_pool()  # its processes import matplotlib meanwhile
         try:
             _note_compiling(executor, quiet)

@@ -77,6 +77,23 @@ def write_files(folder: Path, files: dict) -> None:
             os.fsync(f.fileno())
 
 
+def check_writable(target: Path) -> None:
+    """Raise OutputError now if ``target`` could not be written (its nearest existing folder is
+    not writable, or a file stands in the way), so that a simulation is not run for nothing."""
+    target = Path(target)
+    probe = target if target.exists() else target.parent
+    while not probe.exists() and probe != probe.parent:
+        probe = probe.parent
+    if target.exists() and not target.is_dir():
+        raise OutputError(f"{target}: exists and is not a folder; choose another --out")
+    if not probe.is_dir():
+        raise OutputError(f"{target}: cannot write output ({probe} is not a folder)")
+    try:  # a folder made and removed where the output's folders will be made: the real test
+        os.rmdir(tempfile.mkdtemp(prefix=f".{target.name or 'out'}.probe-", dir=probe))
+    except OSError as exc:
+        raise OutputError(f"{target}: cannot write output ({exc.strerror or exc})") from None
+
+
 @contextmanager
 def staged_folder(target: Path, force: bool = False) -> Iterator[tuple[Path, list[bool]]]:
     """Yield (staging folder, [replaced]) and, if the block succeeds, move it to ``target``.

@@ -209,3 +209,19 @@ def test_yaml_beyond_a_config_is_one_line(tmp_path, text, expected):
     config.write_text(text)
     result = invoke("validate", config)
     assert result.exit_code == 2 and expected in result.stderr and result.stderr.count("\n") == 1
+
+
+def test_an_unwritable_out_is_found_before_the_simulation(tmp_path, monkeypatch):
+    """Row 1: `--out` where nothing can be written fails at once, before any simulation."""
+    import evcli.cli
+
+    def must_not_run(*args, **kwargs):
+        raise AssertionError("simulated although the output could not be written")
+
+    monkeypatch.setattr(evcli.cli, "run_vehicle", must_not_run)
+    result = invoke("run", FOCUS_YAML, "--cycle", "ece15", "--out", "/proc/evsim-cannot/out")
+    assert result.exit_code == 2 and "cannot write output" in result.stderr
+    blocker = tmp_path / "a-file"
+    blocker.write_text("")
+    result = invoke("run", FOCUS_YAML, "--cycle", "ece15", "--out", blocker / "out")
+    assert result.exit_code == 2 and "is not a folder" in result.stderr
