@@ -23,7 +23,7 @@ from evcli.batch import DEFAULT_CYCLES, batch_files, plan_batch, run_batch, summ
 from evcli.cycles import ALIASES, bundled_cycle_names, resolve_cycle
 from evcli.diff import diff_json, diff_markdown, diff_results, load_results
 from evcli.drawing import drawing_pool
-from evcli.engine.executors import kernel_is_compiled
+from evcli.engine.executors import EXECUTORS, kernel_is_compiled
 from evcli.errors import EvsimError
 from evcli.output import check_writable, staged_folder, write_files, write_folder
 from evcli.report import fmt_figure, run_folder_files
@@ -71,9 +71,7 @@ ForceOption = Annotated[
 NoPlotsOption = Annotated[bool, typer.Option("--no-plots", help="Write no figures (PNG) and embed none.")]
 
 
-class Executor(StrEnum):
-    compiled = "compiled"
-    numpy = "numpy"
+Executor = StrEnum("Executor", {name: name for name in EXECUTORS})  # the engine's own list of executors
 
 
 ExecutorOption = Annotated[
@@ -91,6 +89,18 @@ def _note_compiling(executor: Executor, quiet: bool) -> None:
     """Say so before the first run after an install (or an update) compiles the kernel."""
     if executor is Executor.compiled and not quiet and not kernel_is_compiled():
         typer.echo(f"evsim: note: {COMPILE_NOTICE}", err=True)
+
+
+def _warn_about(spec, source: str) -> None:
+    """The config's plausibility warnings on stderr, a line each."""
+    for warning in plausibility_warnings(spec, source):
+        typer.echo(f"evsim: warning: {warning}", err=True)
+
+
+def _say_repairs(cycle) -> None:
+    """What the cycle loader repaired, on stderr, a line each."""
+    for note in cycle.notes:
+        typer.echo(f"evsim: note: {note}", err=True)
 
 
 def _note_replaced(folder: Path) -> None:
@@ -156,8 +166,7 @@ def run(
     try:
         config_path = resources.config_path(config)
         spec = load_spec(config_path)
-        for warning in plausibility_warnings(spec, str(config_path)):
-            typer.echo(f"evsim: warning: {warning}", err=True)
+        _warn_about(spec, str(config_path))
         drive_cycle = resolve_cycle(cycle)
         methods = method.engines
         target = out if out is not None else Path("outputs") / f"{config_path.stem}-{drive_cycle.name}"
@@ -175,8 +184,7 @@ def run(
         _fail(str(exc), exc.exit_code)
     if replaced and not quiet:
         _note_replaced(target)
-    for note in drive_cycle.notes:
-        typer.echo(f"evsim: note: {note}", err=True)
+    _say_repairs(drive_cycle)
     if not quiet:
         rows = []
         for m in methods:
@@ -242,11 +250,9 @@ def batch(
     try:
         plans = plan_batch(configs, names)
         for path, spec in {str(p.config_label): p.spec for p in plans}.items():
-            for warning in plausibility_warnings(spec, path):
-                typer.echo(f"evsim: warning: {warning}", err=True)
-        for cycle in {p.cycle.name: p.cycle for p in plans}.values():  # what the loader repaired
-            for note in cycle.notes:
-                typer.echo(f"evsim: note: {note}", err=True)
+            _warn_about(spec, path)
+        for cycle in {p.cycle.name: p.cycle for p in plans}.values():
+            _say_repairs(cycle)
         with staged_folder(out, force) as (staging, replaced), _progress_bar(len(plans), quiet) as advance:
             _note_compiling(executor, quiet)
             documents = run_batch(plans, methods, staging, jobs, advance, plots=not no_plots, executor=executor.value)
@@ -335,8 +341,7 @@ def sweep(
             spec = spec_from_mapping(data, str(config_path))
             plan = make_plan(target, spec, cycle, vary or [], methods, samples, seed)
         target_out = out or Path("outputs") / f"{Path(plan.config_label).stem}-{plan.cycle.name}-sweep"
-        for note in plan.cycle.notes:  # what the loader repaired
-            typer.echo(f"evsim: note: {note}", err=True)
+        _say_repairs(plan.cycle)
         if traces and not quiet:
             size_mb = trace_size_estimate_mb(plan, variant_count(plan))
             typer.echo(
@@ -437,8 +442,7 @@ def validate(
                 typer.echo(f"evsim: error: {problem}", err=True)
             failed = True
             continue
-        for warning in plausibility_warnings(spec, str(path)):
-            typer.echo(f"evsim: warning: {warning}", err=True)
+        _warn_about(spec, str(path))
         if not quiet:
             typer.echo(f"# {path}: valid (sha256 {spec.content_hash()[:12]})")
             for key, value in flatten_spec(spec).items():

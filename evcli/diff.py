@@ -197,11 +197,16 @@ def _defined(value) -> bool:
     return value is not None and math.isfinite(value)
 
 
+def _undefined(value) -> bool:
+    """Not defined: null, or NaN (an infinity is a value, if an absurd one)."""
+    return value is None or math.isnan(value)
+
+
 def _beyond(metric: str, old, new, rtol: float, atol: float) -> bool:
-    """Whether a change is beyond tolerance; a figure defined on one side only (None, NaN or an
-    infinity on the other) always is."""
+    """Whether a change is beyond tolerance. Only pairs that differ come here (equal ones, NaN
+    beside NaN included, are no change): one that is not a finite number on both sides always is."""
     if not (_defined(old) and _defined(new)):
-        return _defined(old) != _defined(new) or (old != new and not (old is None or new is None))
+        return True
     return abs(new - old) > atol + (0.0 if absolute_only(metric) else rtol * abs(old))
 
 
@@ -255,7 +260,7 @@ def diff_results(a: ResultSet, b: ResultSet, rtol: float, atol: float, metrics: 
                 if metric not in ma:
                     continue
                 old, new = ma[metric], mb[metric]
-                if old == new or (old is not None and new is not None and math.isnan(old) and math.isnan(new)):
+                if old == new or (_undefined(old) and _undefined(new)):
                     continue
                 result.changes.append(Change(key, method, metric, old, new, _beyond(metric, old, new, rtol, atol)))
         notes = _provenance(ra.document, rb.document)

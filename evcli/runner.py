@@ -10,7 +10,7 @@ from evcli.cycles import DriveCycle
 from evcli.drive_quality import epa_band_mps
 from evcli.engine.assembly import assemble, kind_groups
 from evcli.engine.run import DEFAULT_EXECUTOR, METHODS, BatchResult, cycle_grid, simulate
-from evcli.engine.summary import SHORTFALL_TOLERANCE_N
+from evcli.engine.totals import SHORTFALL_TOLERANCE_N
 from evcli.engine.validity import EPA_TOLERATED_EXCURSION_S, SHORTFALL_TOLERATED_S, invalid_because
 from evcli.resources import readable
 from evcli.spec import VehicleSpec

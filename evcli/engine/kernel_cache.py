@@ -7,6 +7,7 @@ any equation compiles afresh instead of running a stale kernel.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import os
 from pathlib import Path
@@ -16,6 +17,7 @@ MODEL_SOURCES = ("physics", "control", "engine/step.py", "engine/totals.py", "en
                  "engine/kernel.py", "units.py")  # fmt: skip
 
 
+@functools.cache  # read once a process: the note before compiling and the kernel's import both ask
 def model_source_hash() -> str:
     """SHA-256 (first 16 hex digits) of the model's source files."""
     root = Path(__file__).resolve().parents[1]

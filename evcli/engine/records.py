@@ -97,7 +97,6 @@ class Row(NamedTuple):
 
 
 TRACE_COLUMNS = list(Row._fields)
-FLOW_COLUMNS = [name for name in Flows._fields if name != "force_shortfall_n"]
 assert set(Flows._fields) <= set(TRACE_COLUMNS)
 
 
@@ -114,15 +113,3 @@ def record(**fields) -> np.ndarray:
 def as_columns(records: np.ndarray) -> SimpleNamespace:
     """A record array's fields as contiguous (N,) arrays, read by attribute (the numpy executor)."""
     return SimpleNamespace(**{name: np.ascontiguousarray(records[name]) for name in records.dtype.names})
-
-
-def take(records: Vehicle | np.ndarray, index):
-    """The vehicles at ``index`` of a Vehicle of records (or of one record array)."""
-    if isinstance(records, Vehicle):
-        return Vehicle(*(r[index] for r in records))
-    return records[index]
-
-
-def count(vehicle: Vehicle) -> int:
-    """How many vehicles a Vehicle of records holds."""
-    return len(vehicle.body)

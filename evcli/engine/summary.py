@@ -18,10 +18,7 @@ import numpy as np
 from evcli import units
 from evcli.cycles import CycleGrid
 from evcli.engine.records import Vehicle
-from evcli.engine.totals import POWER_LIMIT_BAND, SHORTFALL_TOLERANCE_N, TOTALS
 from evcli.physics import brakes
-
-__all__ = ["POWER_LIMIT_BAND", "SHORTFALL_TOLERANCE_N", "TOTALS", "summary_from_totals"]
 
 LOSS_COLUMNS = {
     "motor_loss_kwh": "motor_loss_w",
