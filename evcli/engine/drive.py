@@ -8,6 +8,8 @@ vehicle. One loop, two ways to run it (``executors.py``).
 
 from __future__ import annotations
 
+import numpy as np
+
 from evcli.engine.records import ScheduleStep
 from evcli.engine.step import backward_step, forward_step, initial_row, initial_state
 from evcli.engine.totals import add_step, initial_totals
@@ -17,7 +19,7 @@ from evcli.physics import jitable
 SCHEDULE_COLUMNS = list(ScheduleStep._fields)
 
 
-@jitable
+@jitable(inline="always")  # the table is an array: as a call, each step would count references to it
 def schedule_step(table, k):
     """Step ``k`` of a schedule table (``SCHEDULE_COLUMNS``) as a ScheduleStep."""
     return ScheduleStep(
@@ -34,6 +36,7 @@ def drive(forward, vehicle, driver, table, start, course_m, course_grade_frac, o
     (steps + 1, columns[, N]) to keep the trace, or a single row to keep none.
     """
     start_time_s, start_speed_mps, band_low_mps, band_high_mps = start
+    has_grade, any_feedforward = options
     state = initial_state(vehicle, start_speed_mps)
     row = initial_row(vehicle, state, start_time_s, start_speed_mps)
     keep = rows.shape[0] == table.shape[0] + 1
@@ -45,9 +48,9 @@ def drive(forward, vehicle, driver, table, start, course_m, course_grade_frac, o
         schedule = schedule_step(table, k)
         live = state.driving
         if forward:
-            state, row = forward_step(
-                vehicle, driver, state, schedule, course_m, course_grade_frac, options, time_step_s
-            )
+            # the grade where the vehicle is, which is not where the schedule is
+            grade_frac = np.interp(state.distance_m, course_m, course_grade_frac) if has_grade else 0.0
+            state, row = forward_step(vehicle, driver, state, schedule, grade_frac, any_feedforward, time_step_s)
         else:
             state, row = backward_step(vehicle, state, schedule, time_step_s)
         totals = add_step(totals, row, live, state.driving, k, schedule.band_low_mps, schedule.band_high_mps, vehicle)

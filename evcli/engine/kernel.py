@@ -5,11 +5,34 @@ an edit of the model) compiles it, later calls load it from the cache (``kernel_
 
 from __future__ import annotations
 
+import sys
+
 import numba
 
 from evcli.engine.drive import drive
 from evcli.engine.kernel_cache import kernel_cache_dir
 from evcli.engine.records import Vehicle
+
+# numba's array functions probe SciPy's BLAS when they are imported (for one np.correlate helper):
+# that imports SciPy's linalg and numpy.f2py and starts OpenBLAS's threads, 0.16 s of every
+# `evsim run` on a machine with SciPy. The kernels use no linear algebra, so they are imported
+# with SciPy's linalg hidden; SciPy imports as usual afterwards.
+_HIDDEN_FROM_THE_PROBE = ("scipy.linalg", "scipy.linalg.cython_blas")
+
+
+def _import_numba_arrays_without_blas_probe() -> None:
+    if "numba.np.arraymath" in sys.modules or any(name in sys.modules for name in _HIDDEN_FROM_THE_PROBE):
+        return
+    for name in _HIDDEN_FROM_THE_PROBE:
+        sys.modules[name] = None  # `import` of a module mapped to None raises ImportError
+    try:
+        import numba.np.arraymath  # noqa: F401
+    finally:
+        for name in _HIDDEN_FROM_THE_PROBE:
+            del sys.modules[name]
+
+
+_import_numba_arrays_without_blas_probe()
 
 PARALLEL_FROM_VEHICLES = 64  # fewer vehicles run in one thread: loading the parallel kernel costs 0.15 s more
 

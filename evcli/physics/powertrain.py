@@ -125,7 +125,7 @@ def regen_torque_limit_nm(vehicle, speed_mps, power_speed_mps, charge_limit_w):
 # --- the force split and the flows ----------------------------------------------------------------
 
 
-@jitable
+@jitable(inline="always")
 def split_wheel_force(vehicle, request_n, limit_speed_mps, mean_speed_mps, charge_limit_w):
     """Meet a wheel-force request: motor first within its limits; friction brakes for the rest of
     a braking request; a traction request beyond the limits is a shortfall  [N].
