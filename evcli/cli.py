@@ -1,7 +1,8 @@
 """The evsim command line: the only module that prints or exits.
 
-Exit codes: 0 all fine; 1 a run finished but its result is not a valid cycle result; 2 bad input,
-bad options or an internal error. User errors are one line on stderr, never a traceback.
+Exit codes: 0 all fine; 1 a run finished but its result is not a valid cycle result; 2 bad input
+or bad options; 3 an internal error (a bug in evsim); 130 interrupted. Every error is one line on
+stderr, never a traceback.
 """
 
 from __future__ import annotations
@@ -9,7 +10,9 @@ from __future__ import annotations
 import os
 import signal
 import sys
-from contextlib import contextmanager
+import tempfile
+import traceback
+from contextlib import contextmanager, suppress
 from enum import StrEnum
 from pathlib import Path
 from typing import Annotated
@@ -18,7 +21,7 @@ import typer
 from rich.console import Console
 from tabulate import tabulate
 
-from evcli import __version__, resources, units
+from evcli import __version__, launch, output, resources, units
 from evcli.batch import DEFAULT_CYCLES, batch_files, plan_batch, run_batch, summary_table
 from evcli.cycles import ALIASES, bundled_cycle_names, resolve_cycle
 from evcli.diff import diff_json, diff_markdown, diff_results, load_results
@@ -40,6 +43,8 @@ from evcli.sweep import (
     trace_size_estimate_mb,
     variant_count,
 )
+
+INTERNAL_ERROR = 3  # exit code of a bug in evsim: never 1, which CI reads as an invalid vehicle
 
 app = typer.Typer(
     help="evsim: energy use of a battery-electric vehicle over a drive cycle, simulated backward "
@@ -103,8 +108,12 @@ def _say_repairs(cycle) -> None:
         typer.echo(f"evsim: note: {note}", err=True)
 
 
-def _note_replaced(folder: Path) -> None:
-    typer.echo(f"evsim: replaced the earlier results in {folder}", err=True)
+def _note_written(folder: Path, outcome: output.Outcome, quiet: bool) -> None:
+    """What writing ``folder`` did besides: the leftovers of a killed run removed, a result replaced."""
+    for leftover in outcome.leftovers:
+        typer.echo(f"evsim: note: removed {leftover}, left by an evsim stopped before it could clean up", err=True)
+    if outcome.replaced and not quiet:
+        typer.echo(f"evsim: replaced the earlier results in {folder}", err=True)
 
 
 def _fail(message: str, code: int = 2) -> None:
@@ -176,14 +185,13 @@ def run(
             _note_compiling(executor, quiet)
             outcome = run_vehicle(spec, config, drive_cycle, methods, executor.value)
             files = run_folder_files(outcome, plots=not no_plots, pool=pool)
-            replaced = write_folder(target, files, force=force)  # the traces while figures are drawn
+            written = write_folder(target, files, force=force)  # the traces while figures are drawn
         finally:
             if pool is not None:
                 pool.shutdown(cancel_futures=True)
     except EvsimError as exc:
         _fail(str(exc), exc.exit_code)
-    if replaced and not quiet:
-        _note_replaced(target)
+    _note_written(target, written, quiet)
     _say_repairs(drive_cycle)
     if not quiet:
         rows = []
@@ -253,14 +261,13 @@ def batch(
             _warn_about(spec, path)
         for cycle in {p.cycle.name: p.cycle for p in plans}.values():
             _say_repairs(cycle)
-        with staged_folder(out, force) as (staging, replaced), _progress_bar(len(plans), quiet) as advance:
+        with staged_folder(out, force) as (staging, written), _progress_bar(len(plans), quiet) as advance:
             _note_compiling(executor, quiet)
             documents = run_batch(plans, methods, staging, jobs, advance, plots=not no_plots, executor=executor.value)
             write_files(staging, batch_files(documents, plots=not no_plots))
     except EvsimError as exc:
         _fail(str(exc), exc.exit_code)
-    if replaced[0] and not quiet:
-        _note_replaced(out)
+    _note_written(out, written, quiet)
     if not quiet:
         typer.echo(summary_table(documents))
         typer.echo(f"wrote {out}/ ({len(documents)} runs, summary.md, summary.csv, batch.json)")
@@ -349,7 +356,7 @@ def sweep(
                 err=True,
             )
         with (
-            staged_folder(target_out, force) as (staging, replaced),
+            staged_folder(target_out, force) as (staging, written),
             _progress_bar(chunk_count(plan), quiet) as advance,
         ):
             pool = drawing_pool(import_matplotlib=not no_plots)  # it imports matplotlib meanwhile
@@ -371,8 +378,7 @@ def sweep(
                     pool.shutdown(cancel_futures=True)
     except EvsimError as exc:
         _fail(str(exc), exc.exit_code)
-    if replaced[0] and not quiet:
-        _note_replaced(target_out)
+    _note_written(target_out, written, quiet)
     for index, reason in done["problems"][:10]:
         typer.echo(f"evsim: variant {index} is invalid and was not simulated: {reason}", err=True)
     if len(done["problems"]) > 10:
@@ -475,22 +481,76 @@ def cycles() -> None:
     typer.echo(tabulate(rows, headers=headers, disable_numparse=True))
 
 
-def _terminated(signum, frame) -> None:
-    raise KeyboardInterrupt  # unwinds like Ctrl-C: staging folders are removed on the way out
+def _interrupted() -> int:
+    written = output.committed_folders()
+    if written:
+        typer.echo(f"evsim: interrupted after the results were written to {written[-1]}", err=True)
+    else:
+        typer.echo("evsim: interrupted; no results were written", err=True)
+    return 130
+
+
+def _internal_error(exc: Exception) -> int:
+    """One line for a bug in evsim (exit 3, never 1, which means an invalid vehicle result); the
+    traceback goes to a file it names, or to stderr with EVSIM_DEBUG=1."""
+    if os.environ.get("EVSIM_DEBUG") == "1":
+        traceback.print_exception(exc)
+        return INTERNAL_ERROR
+    where = "set EVSIM_DEBUG=1 to see the traceback"
+    try:
+        fd, log = tempfile.mkstemp(prefix="evsim-internal-error-", suffix=".txt")
+        with os.fdopen(fd, "w", encoding="utf-8", errors="backslashreplace") as f:
+            traceback.print_exception(exc, file=f)
+        where = f"the traceback is in {log}"
+    except OSError:
+        pass
+    message = resources.readable(str(exc).splitlines()[0] if str(exc) else "")[:200]
+    typer.echo(f"evsim: internal error: {type(exc).__name__}: {message} ({where}; please report it)", err=True)
+    return INTERNAL_ERROR
+
+
+def _usage_error(exc: typer.TyperException) -> int:
+    """An option or argument the command line cannot take, as one line (typer's own is a box)."""
+    ctx = getattr(exc, "ctx", None)
+    if ctx is not None and exc.format_message() == ctx.get_help():  # `evsim` alone: its help
+        typer.echo(exc.format_message(), err=True)
+        return 2
+    command = ctx.command_path if ctx is not None else "evsim"
+    message = " ".join(exc.format_message().split())
+    typer.echo(f"evsim: error: {message} (see '{command} --help')", err=True)
+    return 2
+
+
+def _silence_stdout() -> None:
+    """After a write to stdout failed: send what is left to /dev/null, so that Python's flush at
+    exit does not fail again with a traceback of its own."""
+    with suppress(OSError, ValueError):
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+
+
+def run_cli(argv: list[str] | None = None) -> int:
+    """Run the command line ``argv`` (default: sys.argv[1:]); return its exit code."""
+    try:
+        code = app(args=argv, prog_name="evsim", standalone_mode=False)
+        code = code if isinstance(code, int) else 0
+        return _interrupted() if code == 130 else code  # typer's answer to Ctrl-C (or SIGTERM)
+    except typer.TyperException as exc:  # a usage error: an unknown option, a bad choice
+        return _usage_error(exc)
+    except (KeyboardInterrupt, typer.Abort):
+        return _interrupted()
+    except OSError as exc:  # outside what a command reports itself: stdout, stderr
+        _silence_stdout()
+        name = exc.filename or "standard output"
+        typer.echo(f"evsim: error: cannot write to {name}: {exc.strerror or exc}", err=True)
+        return 2
+    except Exception as exc:
+        return _internal_error(exc)
 
 
 def main() -> None:
     """Console-script entry point."""
-    signal.signal(signal.SIGTERM, _terminated)
-    try:
-        app()
-    except KeyboardInterrupt:
-        typer.echo("evsim: interrupted; no results were written", err=True)
-        sys.exit(130)
-    except SystemExit as exit:
-        if exit.code == 130:  # typer's own answer to Ctrl-C (or SIGTERM) during a command
-            typer.echo("evsim: interrupted; no results were written", err=True)
-        raise
+    signal.signal(signal.SIGTERM, launch.terminated)
+    sys.exit(run_cli())
 
 
 if __name__ == "__main__":

@@ -88,8 +88,10 @@ def draw_each(jobs: list[tuple]) -> list[bytes]:
 
 def ignore_interrupts() -> None:
     """A worker process's start: Ctrl-C is the main process's to handle (it ends the workers), so
-    a worker does not die of it with a traceback of its own."""
+    a worker does not die of it with a traceback of its own; SIGTERM (to the whole process group)
+    ends a worker at once, quietly, not through the main process's handler."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
 
 def _start_worker(import_matplotlib: bool) -> None:

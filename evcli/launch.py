@@ -7,6 +7,7 @@ cores instead of one after the other. Every other command starts as before.
 
 from __future__ import annotations
 
+import signal
 import sys
 
 
@@ -15,17 +16,28 @@ def draws_figures(args: list[str]) -> bool:
     return bool(args) and args[0] == "run" and not {"--no-plots", "--help", "-h"} & set(args)
 
 
-def main() -> None:
-    from evcli import drawing
+def terminated(signum, frame) -> None:
+    """SIGTERM unwinds like Ctrl-C, from the first instant of evsim's own code; a second one is
+    ignored while the first unwinds (the staging folder is being removed)."""
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    raise KeyboardInterrupt
 
-    if draws_figures(sys.argv[1:]):
-        drawing.start_early()
+
+def main() -> None:
+    signal.signal(signal.SIGTERM, terminated)
+    drawing = None
     try:
+        from evcli import drawing
+
+        if draws_figures(sys.argv[1:]):
+            drawing.start_early()
         from evcli.cli import main as cli_main
 
         cli_main()
     except KeyboardInterrupt:  # during the imports; cli.main handles it from then on
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
         print("evsim: interrupted; no results were written", file=sys.stderr)
         sys.exit(130)
     finally:
-        drawing.discard_early()
+        if drawing is not None:
+            drawing.discard_early()

@@ -3,19 +3,24 @@
 Everything is written into a hidden staging folder beside the target and moved into place with
 one rename. An existing evsim result folder (a run's ``summary.json``, a batch's ``batch.json``
 or a sweep's ``sweep.json``, written by evsim) is replaced, and the caller says so; any other existing,
-non-empty folder is refused unless ``force`` is given. An interrupted write (an exception, Ctrl-C)
-removes the staging folder and leaves the target as it was.
+non-empty folder is refused unless ``force`` is given. An interrupted write (an exception, Ctrl-C,
+SIGTERM) removes the staging folder and the folders it made above it, and leaves the target as it
+was; the renames that put the result in place finish before a signal is taken. Hidden folders
+that a killed evsim left beside a target are removed by the next write there.
 """
 
 from __future__ import annotations
 
 import json
 import os
+import re
 import shutil
+import signal
 import tempfile
 from collections.abc import Iterator
 from concurrent.futures import Future
 from contextlib import contextmanager
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from evcli.errors import OutputError
@@ -77,10 +82,25 @@ def write_files(folder: Path, files: dict) -> None:
             os.fsync(f.fileno())
 
 
+_committed: list[Path] = []  # result folders moved into place by this process, in order
+
+
+def committed_folders() -> list[Path]:
+    """The result folders this process has moved into place so far (an interrupt after one of
+    them came too late to stop it)."""
+    return list(_committed)
+
+
+def _check_names_a_folder(target: Path) -> None:
+    if target.name in ("", ".", ".."):
+        raise OutputError(f"--out {str(target)!r}: names no folder of its own; give a path such as outputs/run")
+
+
 def check_writable(target: Path) -> None:
     """Raise OutputError now if ``target`` could not be written (its nearest existing folder is
     not writable, or a file stands in the way), so that a simulation is not run for nothing."""
     target = Path(target)
+    _check_names_a_folder(target)
     probe = target if target.exists() else target.parent
     while not probe.exists() and probe != probe.parent:
         probe = probe.parent
@@ -89,61 +109,159 @@ def check_writable(target: Path) -> None:
     if not probe.is_dir():
         raise OutputError(f"{target}: cannot write output ({probe} is not a folder)")
     try:  # a folder made and removed where the output's folders will be made: the real test
-        os.rmdir(tempfile.mkdtemp(prefix=f".{target.name or 'out'}.probe-", dir=probe))
+        os.rmdir(tempfile.mkdtemp(prefix=_hidden_prefix(target, "probe"), dir=probe))
     except OSError as exc:
         raise OutputError(f"{target}: cannot write output ({exc.strerror or exc})") from None
+
+
+# --- the hidden folders beside a target: named by their kind and the pid of the process that made them
+
+
+def _hidden_prefix(target: Path, kind: str) -> str:
+    return f".{target.name}.{kind}-{os.getpid()}-"
+
+
+_HIDDEN = re.compile(r"\.(?P<name>.+)\.(?:tmp|old|probe)-(?P<pid>\d+)-[^/]+")
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except OSError:  # it exists, and is someone else's
+        return True
+    return True
+
+
+def remove_leftovers(target: Path) -> list[Path]:
+    """Remove the hidden staging and old folders beside ``target`` that a killed evsim left
+    (their process is gone: a live one may be writing there now); return what was removed."""
+    removed = []
+    try:
+        entries = list(target.parent.iterdir()) if target.parent.is_dir() else []
+    except OSError:
+        return removed
+    for entry in entries:
+        match = _HIDDEN.fullmatch(entry.name)
+        if match and match["name"] == target.name and entry.is_dir() and not _alive(int(match["pid"])):
+            shutil.rmtree(entry, ignore_errors=True)
+            removed.append(entry)
+    return removed
+
+
+def _missing_parents(folder: Path) -> list[Path]:
+    """The folders above ``folder`` that do not exist yet, nearest first."""
+    missing = []
+    for parent in folder.parents:
+        if parent.exists():
+            break
+        missing.append(parent)
+    return missing
+
+
+def _remove_if_empty(folders: list[Path]) -> None:
+    for folder in folders:  # nearest first
+        try:
+            folder.rmdir()
+        except OSError:
+            return
 
 
 @contextmanager
-def staged_folder(target: Path, force: bool = False) -> Iterator[tuple[Path, list[bool]]]:
-    """Yield (staging folder, [replaced]) and, if the block succeeds, move it to ``target``.
+def _signals_held() -> Iterator[None]:
+    """Ctrl-C and SIGTERM wait until the block is done (two renames: never half of them)."""
+    held = {signal.SIGINT, signal.SIGTERM}
+    try:
+        previous = signal.pthread_sigmask(signal.SIG_BLOCK, held)
+    except (AttributeError, OSError, ValueError):  # not POSIX, or not the main thread
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
 
-    ``replaced[0]`` is True afterwards if an earlier evsim result in ``target`` was replaced.
+
+@dataclass
+class Outcome:
+    """What writing a result folder did besides writing it."""
+
+    replaced: bool = False  # an earlier evsim result there was replaced
+    leftovers: list[Path] = field(default_factory=list)  # hidden folders of a killed run, removed
+
+
+def _check_replaceable(target: Path, force: bool) -> None:
+    if not target.is_dir():
+        raise OutputError(f"{target}: exists and is not a folder; choose another --out")
+    if any(target.iterdir()) and not is_evsim_folder(target) and not force:
+        raise OutputError(
+            f"{target}: folder exists and does not hold evsim results; "
+            "pass --force to replace it, or choose another --out"
+        )
+    foreign = foreign_files(target) if is_evsim_folder(target) and not force else []
+    if foreign:
+        shown = ", ".join(foreign[:3]) + (f" and {len(foreign) - 3} more" if len(foreign) > 3 else "")
+        raise OutputError(
+            f"{target}: holds files evsim did not write ({shown}); move them, pass --force to replace "
+            "the folder (them included), or choose another --out"
+        )
+
+
+def _move_into_place(staging: Path, target: Path, replacing: bool) -> None:
+    """Rename ``staging`` to ``target`` (the earlier ``target`` first set aside, then removed)."""
+    old = Path(tempfile.mkdtemp(prefix=_hidden_prefix(target, "old"), dir=target.parent)) if replacing else None
+    try:
+        with _signals_held():
+            if old is not None:
+                os.rename(target, old / target.name)
+            try:
+                os.rename(staging, target)
+            except OSError:
+                if old is not None:  # put the earlier results back
+                    os.rename(old / target.name, target)
+                raise
+            _committed.append(target)
+    finally:
+        if old is not None:
+            shutil.rmtree(old, ignore_errors=True)
+
+
+@contextmanager
+def staged_folder(target: Path, force: bool = False) -> Iterator[tuple[Path, Outcome]]:
+    """Yield (staging folder, outcome) and, if the block succeeds, move it to ``target``.
+
+    On any failure or interrupt the staging folder, and the folders made above it, are removed and
+    ``target`` is as it was.
     """
     target = Path(target)
-    replaced = [target.exists()]
-    if replaced[0]:
-        if not target.is_dir():
-            raise OutputError(f"{target}: exists and is not a folder; choose another --out")
-        if any(target.iterdir()) and not is_evsim_folder(target) and not force:
-            raise OutputError(
-                f"{target}: folder exists and does not hold evsim results; "
-                "pass --force to replace it, or choose another --out"
-            )
-        foreign = foreign_files(target) if is_evsim_folder(target) and not force else []
-        if foreign:
-            shown = ", ".join(foreign[:3]) + (f" and {len(foreign) - 3} more" if len(foreign) > 3 else "")
-            raise OutputError(
-                f"{target}: holds files evsim did not write ({shown}); move them, pass --force to replace "
-                "the folder (them included), or choose another --out"
-            )
+    _check_names_a_folder(target)
+    outcome = Outcome(replaced=target.exists())
+    if outcome.replaced:
+        _check_replaceable(target, force)
+    made = _missing_parents(target)
     try:
         target.parent.mkdir(parents=True, exist_ok=True)
-        staging = Path(tempfile.mkdtemp(prefix=f".{target.name}.tmp-", dir=target.parent))
+        outcome.leftovers = remove_leftovers(target)
+        staging = Path(tempfile.mkdtemp(prefix=_hidden_prefix(target, "tmp"), dir=target.parent))
         staging.chmod(0o777 & ~_umask())  # mkdtemp makes it private; a result folder is not
     except OSError as exc:
+        _remove_if_empty(made)
         raise OutputError(f"{target}: cannot write output ({exc.strerror or exc})") from None
     try:
-        yield staging, replaced
+        yield staging, outcome
         (staging / MANIFEST).write_text("".join(f"{name}\n" for name in sorted(_files_below(staging))))
-        if replaced[0]:
-            old = Path(tempfile.mkdtemp(prefix=f".{target.name}.old-", dir=target.parent))
-            os.rename(target, old / target.name)
-            os.rename(staging, target)
-            shutil.rmtree(old, ignore_errors=True)
-        else:
-            os.rename(staging, target)
-    except OSError as exc:
+        _move_into_place(staging, target, outcome.replaced)
+    except BaseException as exc:
         shutil.rmtree(staging, ignore_errors=True)
-        raise OutputError(f"{target}: cannot write output ({exc.strerror or exc})") from None
-    except BaseException:
-        shutil.rmtree(staging, ignore_errors=True)
+        _remove_if_empty(made)
+        if isinstance(exc, OSError):
+            raise OutputError(f"{target}: cannot write output ({exc.strerror or exc})") from None
         raise
 
 
-def write_folder(target: Path, files: dict[str, str | bytes], force: bool = False) -> bool:
-    """Write ``files`` (name -> text or bytes) as the folder ``target``, atomically; True if an
-    earlier evsim result there was replaced."""
-    with staged_folder(target, force) as (staging, replaced):
+def write_folder(target: Path, files: dict[str, str | bytes], force: bool = False) -> Outcome:
+    """Write ``files`` (name -> text or bytes) as the folder ``target``, atomically."""
+    with staged_folder(target, force) as (staging, outcome):
         write_files(staging, files)
-    return replaced[0]
+    return outcome

@@ -2,13 +2,15 @@
 
 from __future__ import annotations
 
+import sys
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from evcli.cli import app
+from evcli.cli import INTERNAL_ERROR, run_cli
 from evcli.cycles import DriveCycle
 from evcli.engine.assembly import assemble
 from evcli.engine.run import cycle_grid, simulate
@@ -19,12 +21,37 @@ FOCUS_YAML = REPO / "configs" / "focus.yaml"
 runner = CliRunner()
 
 
-def invoke(*args):
-    """The CLI in-process; figures off unless a test asks for them (they cost ~1 s a run)."""
+@dataclass
+class Invoked:
+    """What a command line did: its exit code and what it printed."""
+
+    exit_code: int
+    stdout: str
+    stderr: str
+
+    @property
+    def output(self) -> str:
+        return self.stdout + self.stderr
+
+
+def invoke_raw(*args) -> Invoked:
+    """The command line ``args`` in-process, exactly as the console script runs it."""
+    with runner.isolation() as (stdout, stderr, _):
+        code = run_cli([str(a) for a in args])
+        sys.stdout.flush()
+        sys.stderr.flush()
+        return Invoked(code, stdout.getvalue().decode(), stderr.getvalue().decode())
+
+
+def invoke(*args) -> Invoked:
+    """The CLI in-process; figures off unless a test asks for them (they cost ~1 s a run). No
+    input of the suite may reach an internal error (a bug: exit 3)."""
     argv = [str(a) for a in args]
     if argv[0] in ("run", "batch", "sweep") and "--plots" not in argv:
         argv.append("--no-plots")
-    return runner.invoke(app, [a for a in argv if a != "--plots"])
+    result = invoke_raw(*[a for a in argv if a != "--plots"])
+    assert result.exit_code != INTERNAL_ERROR, f"evsim {' '.join(argv)}: {result.stderr}"
+    return result
 
 
 def focus_sweep(*varies: str, cycle: str = "ece15", method: str | None = "backward") -> list:

@@ -23,8 +23,7 @@ def _config(tmp_path, replacements: dict[str, str], name: str = "edited.yaml"):
 def test_a_fraction_typed_for_a_percent_runs_to_an_invalid_result_without_a_traceback(tmp_path):
     config = _config(tmp_path, {"efficiency_pct: 97 ": "efficiency_pct: 0.97 "})  # both efficiencies
     result = invoke("run", config, "--cycle", "udds", "--out", tmp_path / "out")
-    assert result.exit_code == 1, result.output
-    assert result.exception is None or isinstance(result.exception, SystemExit)
+    assert result.exit_code == 1, result.output  # invoke() holds it to no internal error
     assert "not a valid cycle result" in result.stderr
 
 
@@ -32,7 +31,7 @@ def test_a_driver_with_every_gain_zero_runs_to_an_invalid_result_without_a_trace
     config = _config(tmp_path, {"kp_per_mps: 0.5 ": "kp_per_mps: 0 ", "ki_per_m: 0.2 ": "ki_per_m: 0 ",
                                 "kd_s_per_m: 0.02 ": "kd_s_per_m: 0 "})  # fmt: skip
     result = invoke("run", config, "--cycle", "udds", "--out", tmp_path / "out")
-    assert result.exit_code == 1 and isinstance(result.exception, SystemExit), result.output
+    assert result.exit_code == 1, result.output
     report = (tmp_path / "out" / "report.md").read_text()
     assert PAPER_SECTION in report and "n/a" in report  # the paper's vehicle, whose forward run never moved
 

@@ -1,0 +1,198 @@
+"""Exit paths (issue 14): a bug is exit 3, an interrupt is exit 130 with the truth about what was
+written, an option error is one line, and no exit leaves evsim's hidden folders or the folders
+it made for --out behind."""
+
+from __future__ import annotations
+
+import errno
+import json
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+import evcli.output
+from tests.conftest import FOCUS_YAML, REPO, invoke, invoke_raw
+
+RUN = ["run", FOCUS_YAML, "--cycle", "ece15"]
+
+
+def _hidden(folder: Path) -> list[str]:
+    return sorted(p.name for p in folder.iterdir() if p.name.startswith("."))
+
+
+def _dead_pid() -> int:
+    """The pid of a process that has ended (a run killed with -9 leaves such a pid in its names)."""
+    child = subprocess.Popen(["true"])
+    child.wait()
+    return child.pid
+
+
+def test_a_bug_is_exit_3_with_one_line_and_the_traceback_in_a_file(monkeypatch):
+    import evcli.cli
+
+    def broken(name):
+        raise ZeroDivisionError("float division by zero")
+
+    monkeypatch.setattr(evcli.cli, "resolve_cycle", broken)
+    result = invoke_raw(*RUN, "--no-plots")
+    assert result.exit_code == 3 and result.stderr.count("\n") == 1, result.stderr
+    assert "evsim: internal error: ZeroDivisionError: float division by zero" in result.stderr
+    log = Path(re.search(r"the traceback is in (\S+);", result.stderr)[1])
+    assert "Traceback" in log.read_text() and "broken" in log.read_text()
+    log.unlink()
+    monkeypatch.setenv("EVSIM_DEBUG", "1")
+    assert "Traceback" in invoke_raw(*RUN, "--no-plots").stderr
+
+
+@pytest.mark.parametrize(
+    ("args", "expected"),
+    [
+        (["run", "focus", "--cycle", "udds", "--method", "sideways"], "'sideways' is not one of"),
+        (["run", "focus", "--cycle", "udds", "--nope"], "No such option: --nope"),
+        (["validate"], "Missing argument"),
+        (["sweep", "focus", "--cycle", "udds", "--samples", "many"], "Invalid value for '--samples'"),
+    ],
+)
+def test_an_option_error_is_one_line(args, expected):
+    """Row 23: not typer's five-line usage box."""
+    result = invoke_raw(*args)
+    assert result.exit_code == 2 and result.stderr.count("\n") == 1 and expected in result.stderr, result.stderr
+    assert result.stderr.startswith("evsim: error: ") and "--help" in result.stderr
+
+
+def test_a_full_stdout_is_one_line():
+    """Row 23: `evsim cycles > /dev/full`."""
+    with open("/dev/full", "w") as full:
+        done = subprocess.run([sys.executable, "-m", "evcli", "cycles"], stdout=full, stderr=subprocess.PIPE, text=True)
+    expected = "evsim: error: cannot write to standard output: No space left on device\n"
+    assert done.returncode == 2 and done.stderr == expected
+
+
+@pytest.mark.parametrize("out", ["", "."])
+def test_an_out_that_names_no_folder_is_refused(tmp_path, monkeypatch, out):
+    """Row 13: `--out ''` is the working folder itself; nothing is made or left there."""
+    monkeypatch.chdir(tmp_path)
+    result = invoke(*RUN, "--out", out)
+    assert result.exit_code == 2 and "names no folder of its own" in result.stderr and result.stderr.count("\n") == 1
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("failure", [OSError(errno.ENOSPC, "No space left on device"), KeyboardInterrupt()])
+def test_the_folders_made_for_out_go_when_the_write_fails(tmp_path, monkeypatch, failure):
+    """Row 14: a full disk or an interrupt while writing leaves neither the staging folder nor the
+    parents made for --out."""
+
+    def fails(folder, files):
+        raise failure
+
+    monkeypatch.setattr(evcli.output, "write_files", fails)
+    result = invoke(*RUN, "--out", tmp_path / "small" / "a" / "b" / "out")
+    if isinstance(failure, OSError):
+        assert result.exit_code == 2 and "cannot write output (No space left on device)" in result.stderr
+    else:
+        assert result.exit_code == 130 and result.stderr == "evsim: interrupted; no results were written\n"
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_failed_final_rename_puts_the_earlier_results_back(tmp_path, monkeypatch):
+    """Row 13: the earlier run is set aside, the new one cannot be moved in: the earlier is back,
+    and no `.old-` folder stays."""
+    out = tmp_path / "out"
+    assert invoke(*RUN, "--out", out).exit_code == 0
+    before = (out / "summary.json").read_bytes()
+    rename = os.rename
+
+    def refuses_the_staging_folder(source, destination):
+        if ".tmp-" in str(source):
+            raise OSError(errno.EXDEV, "Invalid cross-device link")
+        rename(source, destination)
+
+    monkeypatch.setattr(evcli.output.os, "rename", refuses_the_staging_folder)
+    result = invoke(*RUN, "--out", out, "--method", "backward")
+    assert result.exit_code == 2 and "cannot write output (Invalid cross-device link)" in result.stderr
+    assert (out / "summary.json").read_bytes() == before and _hidden(tmp_path) == []
+
+
+def test_an_interrupt_after_the_results_are_in_place_says_so(tmp_path, monkeypatch):
+    """Row 15: SIGTERM while the replaced folder is deleted: the new results are in place, and the
+    message says so (not "no results were written")."""
+    out = tmp_path / "out"
+    assert invoke(*RUN, "--out", out).exit_code == 0
+    rmtree = evcli.output.shutil.rmtree
+
+    def interrupted_on_the_old_folder(path, *args, **kwargs):
+        if ".old-" in str(path):
+            raise KeyboardInterrupt
+        rmtree(path, *args, **kwargs)
+
+    monkeypatch.setattr(evcli.output.shutil, "rmtree", interrupted_on_the_old_folder)
+    result = invoke(*RUN, "--out", out, "--method", "backward")
+    assert result.exit_code == 130 and result.stderr.startswith("evsim: interrupted after the results were written")
+    assert list(json.loads((out / "summary.json").read_text())["methods"]) == ["backward"]  # the new run
+
+
+def test_what_a_killed_run_left_is_removed_by_the_next_run_there(tmp_path):
+    """A staging folder and a set-aside folder of a process that is gone are removed (and said);
+    one of a live process (a run writing there now) is left alone."""
+    dead, alive = _dead_pid(), os.getpid()
+    (tmp_path / f".out.tmp-{dead}-abc").mkdir()
+    (tmp_path / f".out.old-{dead}-def" / "out").mkdir(parents=True)
+    (tmp_path / f".out.tmp-{alive}-ghi").mkdir()
+    (tmp_path / f".other.tmp-{dead}-jkl").mkdir()  # beside another target: not this run's business
+    result = invoke(*RUN, "--out", tmp_path / "out")
+    assert result.exit_code == 0 and result.stderr.count("evsim: note: removed ") == 2
+    assert _hidden(tmp_path) == [f".other.tmp-{dead}-jkl", f".out.tmp-{alive}-ghi"]
+
+
+def _group_is_gone(pgid: int) -> bool:
+    try:
+        os.killpg(pgid, 0)
+    except ProcessLookupError:
+        return True
+    return False
+
+
+@pytest.mark.parametrize("delay_s", [0.05, 0.3, 1.0])
+def test_sigterm_at_any_moment_of_a_run_ends_it_cleanly(tmp_path, delay_s):
+    """Rows 14 and 17: SIGTERM to the process group in any phase (imports, the early drawing
+    process, simulation, writing): exit 130 with one line, or the run had finished; never a
+    traceback, never a process left, never a half-written or hidden folder."""
+    out = tmp_path / "deep" / "er" / "out"
+    command = [sys.executable, "-m", "evcli", "run", str(FOCUS_YAML), "--cycle", "udds", "--out", str(out)]
+    child = subprocess.Popen(command, cwd=REPO, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    time.sleep(delay_s)
+    os.killpg(child.pid, signal.SIGTERM)
+    stderr = child.communicate(timeout=120)[1]
+    deadline = time.monotonic() + 10
+    while not _group_is_gone(child.pid) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert _group_is_gone(child.pid), "a process of the run outlived it"
+    assert "Traceback" not in stderr
+    if child.returncode == 130:
+        assert stderr.endswith("evsim: interrupted; no results were written\n") and list(tmp_path.iterdir()) == []
+    elif child.returncode == -signal.SIGTERM:  # before Python had started evsim's own code
+        assert stderr == "" and list(tmp_path.iterdir()) == []
+    else:  # it had finished before the signal came
+        assert child.returncode == 0 and (out / "summary.json").is_file() and _hidden(out.parent) == []
+
+
+def test_sigterm_to_a_sweep_s_process_group_is_one_line(tmp_path):
+    """Row 16: the workers end quietly; the main process says it was interrupted."""
+    command = [sys.executable, "-m", "evcli", "sweep", str(FOCUS_YAML), "--cycle", "udds", "--method", "forward",
+               "--vary", "body.mass_kg=1200:2200:4000", "--out", str(tmp_path / "out")]  # fmt: skip
+    child = subprocess.Popen(command, cwd=REPO, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    time.sleep(2.0)
+    os.killpg(child.pid, signal.SIGTERM)
+    stderr = child.communicate(timeout=120)[1]
+    assert "Traceback" not in stderr
+    if child.returncode == 130:
+        assert stderr.splitlines()[-1] == "evsim: interrupted; no results were written"
+        assert list(tmp_path.iterdir()) == []
+    else:
+        assert child.returncode == 0
