@@ -481,8 +481,8 @@ def cycles() -> None:
     typer.echo(tabulate(rows, headers=headers, disable_numparse=True))
 
 
-def _interrupted() -> int:
-    written = output.committed_folders()
+def _interrupted(written_before: int) -> int:
+    written = output.committed_folders()[written_before:]  # by this command
     if written:
         typer.echo(f"evsim: interrupted after the results were written to {written[-1]}", err=True)
     else:
@@ -530,14 +530,15 @@ def _silence_stdout() -> None:
 
 def run_cli(argv: list[str] | None = None) -> int:
     """Run the command line ``argv`` (default: sys.argv[1:]); return its exit code."""
+    written_before = len(output.committed_folders())
     try:
         code = app(args=argv, prog_name="evsim", standalone_mode=False)
         code = code if isinstance(code, int) else 0
-        return _interrupted() if code == 130 else code  # typer's answer to Ctrl-C (or SIGTERM)
+        return _interrupted(written_before) if code == 130 else code  # typer's answer to Ctrl-C (or SIGTERM)
     except typer.TyperException as exc:  # a usage error: an unknown option, a bad choice
         return _usage_error(exc)
     except (KeyboardInterrupt, typer.Abort):
-        return _interrupted()
+        return _interrupted(written_before)
     except OSError as exc:  # outside what a command reports itself: stdout, stderr
         _silence_stdout()
         name = exc.filename or "standard output"

@@ -180,6 +180,8 @@ def _check_document(path: Path, record: RunRecord) -> None:
             raise DiffInputError(f"{path}: {record.key}: malformed evsim summary ('{part}' missing)")
     if not isinstance(document["vehicle"].get("config_sha256"), str | None) or "sha256" not in document["cycle"]:
         raise DiffInputError(f"{path}: {record.key}: malformed evsim summary (a hash is missing)")
+    if not isinstance(document.get("inputs", {}), dict):
+        raise DiffInputError(f"{path}: {record.key}: malformed evsim summary ('inputs' is not a mapping)")
     methods = document.get("methods")
     if not isinstance(methods, dict) or not methods:
         raise DiffInputError(f"{path}: {record.key}: malformed evsim summary ('methods' missing)")

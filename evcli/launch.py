@@ -7,6 +7,7 @@ cores instead of one after the other. Every other command starts as before.
 
 from __future__ import annotations
 
+import os
 import signal
 import sys
 
@@ -23,8 +24,16 @@ def terminated(signum, frame) -> None:
     raise KeyboardInterrupt
 
 
+def _worker_signals() -> None:
+    """In every process the CLI forks (the drawing process, batch workers), from its first
+    instant: Ctrl-C is the main process's to handle, and SIGTERM ends the worker quietly."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+
 def main() -> None:
     signal.signal(signal.SIGTERM, terminated)
+    os.register_at_fork(after_in_child=_worker_signals)
     drawing = None
     try:
         from evcli import drawing

@@ -16,6 +16,7 @@ import numpy as np
 from evcli import units
 from evcli.drawing import draw, draw_on_two_cores, nth
 from evcli.drive_quality import epa_band_mps
+from evcli.resources import printable
 
 MAX_POINTS = 1500
 MAX_SWEEP_POINTS = 5000  # dots per sweep figure
@@ -40,7 +41,7 @@ TWO_PANEL_FIGURES = ("pedals.png", "speed_power.png")
 def plain_text(text: str) -> str:
     """A user's text (a vehicle or cycle name) as matplotlib shows it literally: ``$`` would start
     mathtext, and a name like ``EV $\\foo$`` would crash the drawing."""
-    return text.replace("$", r"\$")
+    return printable(text).replace("$", r"\$")
 
 
 def _png(fig) -> bytes:

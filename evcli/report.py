@@ -14,6 +14,7 @@ from evcli import __version__, units
 from evcli.engine.summary import LOSS_COLUMNS
 from evcli.engine.trace import TRACE_COLUMNS
 from evcli.output import RUN_SCHEMA
+from evcli.resources import printable
 from evcli.runner import RunOutcome, limit_episodes
 from evcli.spec import flatten_spec, plausibility_warnings
 
@@ -182,10 +183,10 @@ def report_markdown(outcome: RunOutcome, figures: list[str] = ()) -> str:
     spec, cycle = outcome.spec, outcome.cycle
     methods = list(outcome.results)
     lines = [
-        f"# evsim energy report: {spec.name} on {cycle.name}",
+        f"# evsim energy report: {spec.name} on {printable(cycle.name)}",
         "",
-        f"evsim {__version__}; config `{outcome.config_label}` (sha256 `{spec.content_hash()[:12]}`); "
-        f"cycle `{cycle.name}` (sha256 `{cycle.content_hash()[:12]}`).",
+        f"evsim {__version__}; config `{printable(outcome.config_label)}` (sha256 `{spec.content_hash()[:12]}`); "
+        f"cycle `{printable(cycle.name)}` (sha256 `{cycle.content_hash()[:12]}`).",
         "",
     ]
     if outcome.valid:

@@ -5,7 +5,9 @@ source checkout) reads them from the repository's top-level ``cycles/`` and ``co
 """
 
 import os
+import reprlib
 import stat
+import unicodedata
 from pathlib import Path
 
 from evcli.errors import ConfigError, EvsimError
@@ -47,6 +49,18 @@ def readable(text: str) -> str:
     return text.encode("utf-8", "surrogateescape").decode("utf-8", "backslashreplace")
 
 
+CONTROL_CATEGORIES = ("Cc", "Cf", "Zl", "Zp")  # Unicode's control, format and line/paragraph separators
+
+
+def printable(text: str) -> str:
+    """:func:`readable`, with control and format characters (a newline, ESC, U+202E) shown as
+    escapes: a file name may hold them, and a report or a figure title must not act on them."""
+    return "".join(
+        char.encode("unicode_escape").decode("ascii") if unicodedata.category(char) in CONTROL_CATEGORIES else char
+        for char in readable(text)
+    )
+
+
 def bundled_dir(kind: str) -> Path:
     """Folder of bundled ``cycles`` or ``configs``."""
     packaged = _PACKAGE_DIR / "data" / kind
@@ -68,3 +82,11 @@ def config_path(name_or_path: str | Path) -> Path:
         return bundled
     names = ", ".join(sorted(p.stem for p in bundled_dir("configs").glob("*.yaml")))
     raise ConfigError(f"{text}: config file not found (bundled configs: {names})")
+
+
+def short_repr(value) -> str:
+    """repr of a bad value for an error message, bounded (it may be a huge or deeply nested
+    structure, or a value expanded from YAML aliases)."""
+    short = reprlib.Repr()  # attributes, not keywords: Python 3.11 has no Repr(**limits)
+    short.maxlevel, short.maxlist, short.maxdict, short.maxstring, short.maxother = 2, 4, 4, 60, 60
+    return short.repr(value)

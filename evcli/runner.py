@@ -11,7 +11,7 @@ from evcli.drive_quality import epa_band_mps
 from evcli.engine.assembly import assemble, kind_groups
 from evcli.engine.run import DEFAULT_EXECUTOR, METHODS, BatchResult, cycle_grid, simulate
 from evcli.engine.totals import SHORTFALL_TOLERANCE_N
-from evcli.engine.validity import EPA_TOLERATED_EXCURSION_S, SHORTFALL_TOLERATED_S, invalid_because
+from evcli.engine.validity import EPA_TOLERATED_EXCURSION_S, SHORTFALL_TOLERATED_S, always_defined, invalid_because
 from evcli.resources import readable
 from evcli.spec import VehicleSpec
 
@@ -112,6 +112,12 @@ def validity_problems(outcome: RunOutcome) -> dict[str, list[str]]:
                 f"{method}: battery reached its SOC floor at t = {s['soc_floor_time_s']:.1f} s "
                 f"({s['soc_floor_distance_km']:.2f} km) and the drive ended there, "
                 f"{s['undriven_schedule_km']:.2f} km of the schedule undriven"
+            )
+        if reasons["not_computable"]:
+            figures = [k for k, v in s.items() if always_defined(k) and not np.isfinite(float(v))]
+            found.append(
+                f"{method}: the configuration is beyond what the model can compute in floating point: "
+                f"{', '.join(figures[:4])}{' and more' if len(figures) > 4 else ''} came out infinite or undefined"
             )
         problems[method] = found
     return problems

@@ -12,7 +12,7 @@ from __future__ import annotations
 import difflib
 import hashlib
 import json
-import reprlib
+import unicodedata
 from pathlib import Path
 from typing import Annotated, Any, Literal, Union
 
@@ -30,7 +30,7 @@ from pydantic import (
 )
 
 from evcli.errors import ConfigError
-from evcli.resources import read_input
+from evcli.resources import CONTROL_CATEGORIES, read_input, short_repr
 
 
 def _not_a_boolean(value: Any) -> Any:
@@ -41,6 +41,26 @@ def _not_a_boolean(value: Any) -> Any:
 
 
 Number = Annotated[float, BeforeValidator(_not_a_boolean)]
+
+MAX_NAME_CHARS = 200  # a name is a title in reports and figures, not a document
+
+
+def _one_line_of_text(value: Any) -> Any:
+    """A name is one line of printable text, at most MAX_NAME_CHARS long: no control or format
+    characters (a newline would start a new markdown heading in the report, ESC a terminal
+    escape, U+202E turn text around)."""
+    if isinstance(value, str):
+        if len(value) > MAX_NAME_CHARS:
+            raise ValueError(f"a name is at most {MAX_NAME_CHARS} characters ({len(value):,} given)")
+        for position, char in enumerate(value):
+            if unicodedata.category(char) in CONTROL_CATEGORIES:
+                raise ValueError(
+                    f"a name is one line of printable text (U+{ord(char):04X} at character {position + 1})"
+                )
+    return value
+
+
+NameText = Annotated[str, BeforeValidator(_one_line_of_text), Field(min_length=1)]
 Positive = Annotated[Number, Field(gt=0)]
 NonNegative = Annotated[Number, Field(ge=0)]
 Percent = Annotated[Number, Field(ge=0, le=100)]
@@ -64,7 +84,7 @@ class SpecModel(BaseModel):
 
 
 class BodySpec(SpecModel):
-    mass_kg: Positive = Field(le=100_000, description="Vehicle test mass (paper Table 1: m)")
+    mass_kg: Positive = Field(ge=1.0, le=100_000, description="Vehicle test mass (paper Table 1: m)")
 
 
 class PhysicalRoadLoadSpec(SpecModel):
@@ -78,7 +98,7 @@ class PhysicalRoadLoadSpec(SpecModel):
 
 
 class WheelSpec(SpecModel):
-    radius_m: Positive = Field(le=2.0, description="Dynamic tyre radius r_d (Table 1)")
+    radius_m: Positive = Field(ge=0.01, le=2.0, description="Dynamic tyre radius r_d (Table 1)")
     inertia_kg_m2: NonNegative = Field(
         le=100.0, description="Rotational inertia of all wheels together (not in the paper)"
     )
@@ -134,9 +154,11 @@ class InternalResistanceBatterySpec(SpecModel):
     """Open-circuit voltage behind an internal resistance, paper eqs. (15)-(17)."""
 
     kind: Literal["internal_resistance"] = "internal_resistance"
-    capacity_kwh: Positive = Field(le=1_000, description="Energy capacity E (Table 1), at V_oc")
-    open_circuit_voltage_v: Positive = Field(le=2_000, description="Open-circuit voltage V_oc (Table 1), constant")
-    internal_resistance_ohm: Positive = Field(le=10.0, description="Internal resistance R_int (Table 1)")
+    capacity_kwh: Positive = Field(ge=0.001, le=1_000, description="Energy capacity E (Table 1), at V_oc")
+    open_circuit_voltage_v: Positive = Field(
+        ge=1.0, le=2_000, description="Open-circuit voltage V_oc (Table 1), constant"
+    )
+    internal_resistance_ohm: Positive = Field(ge=1e-5, le=10.0, description="Internal resistance R_int (Table 1)")
     min_voltage_v: Positive = Field(description="Minimum terminal voltage V_ve of eq. (15) (not in the paper)")
     max_charge_power_kw: Positive = Field(
         le=2_000, description="Largest charging power at the terminals (not in the paper)"
@@ -206,7 +228,7 @@ def _kind_union(section: str):
 class VehicleSpec(SpecModel):
     """A whole vehicle and its run settings, as written in a config YAML."""
 
-    name: str = Field(min_length=1, description="Vehicle name shown in reports")
+    name: NameText = Field(description="Vehicle name shown in reports and figures")
     description: str = Field(default="", description="Free text")
     body: BodySpec
     road_load: _kind_union("road_load")
@@ -287,7 +309,7 @@ def _format_error(source: str, error: dict) -> str:
         hint = f"did you mean '{close[0]}'?" if close else f"expected one of {', '.join(kinds)}"
         return f"{source}: {where}.kind: unknown kind '{error['ctx']['tag']}'; {hint}"
     if error["type"] == "model_type" and kind is not None:
-        return f"{source}: {where}: expected a mapping of fields (got {_short_repr(error.get('input'))})"
+        return f"{source}: {where}: expected a mapping of fields (got {short_repr(error.get('input'))})"
     if error["type"] == "extra_forbidden":
         parent = _model_at(loc[:-1], kind)
         hint = ""
@@ -308,15 +330,8 @@ def _format_error(source: str, error: dict) -> str:
     else:
         message = error["msg"].removeprefix("Value error, ")
     got = error.get("input")
-    shown = "" if isinstance(got, dict) else f" (got {_short_repr(got)})"
+    shown = "" if isinstance(got, dict) else f" (got {short_repr(got)})"
     return f"{source}: {where}: {message}{shown}"
-
-
-def _short_repr(value: Any) -> str:
-    """repr of a bad value, bounded (it may be a huge or deeply nested structure)."""
-    short = reprlib.Repr()  # attributes, not keywords: Python 3.11 has no Repr(**limits)
-    short.maxlevel, short.maxlist, short.maxdict, short.maxstring, short.maxother = 2, 4, 4, 60, 60
-    return short.repr(value)
 
 
 class SpecProblems(ConfigError):
@@ -371,6 +386,7 @@ def plausibility_warnings(spec: VehicleSpec, source: str) -> list[str]:
 
 MAX_CONFIG_BYTES = 1_000_000  # a vehicle spec or a sweep is a few kB; anything this large is neither
 MAX_YAML_ALIASES = 100  # anchors and aliases are allowed, an alias bomb is not
+MAX_YAML_VALUES = 100_000  # values in the document with every alias expanded (a config has ~60)
 
 
 class _UniqueKeyLoader(yaml.SafeLoader):
@@ -387,6 +403,33 @@ class _UniqueKeyLoader(yaml.SafeLoader):
                     None, None, f"more than {MAX_YAML_ALIASES} aliases (an alias bomb?)", event.start_mark
                 )
         return super().compose_node(parent, index)
+
+    def compose_document(self):
+        document = super().compose_document()
+        if document is not None and _expanded_values(document, {}) > MAX_YAML_VALUES:
+            raise yaml.composer.ComposerError(
+                None,
+                None,
+                f"its aliases expand to more than {MAX_YAML_VALUES:,} values (an alias chain?)",
+                document.start_mark,
+            )
+        return document
+
+
+def _expanded_values(node, counted: dict) -> int:
+    """Values in a composed YAML node with its aliases expanded (each node counted once: an alias
+    is the same node object, so a chain of 48 doublings is counted in 48 steps, not 2**48)."""
+    if id(node) not in counted:
+        counted[id(node)] = 0  # a node that holds itself (a recursive alias) counts once
+        if isinstance(node, yaml.SequenceNode):
+            counted[id(node)] = 1 + sum(_expanded_values(item, counted) for item in node.value)
+        elif isinstance(node, yaml.MappingNode):
+            counted[id(node)] = 1 + sum(
+                _expanded_values(key, counted) + _expanded_values(value, counted) for key, value in node.value
+            )
+        else:
+            counted[id(node)] = 1
+    return counted[id(node)]
 
 
 def _construct_mapping(loader, node, deep=False):

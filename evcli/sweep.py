@@ -32,10 +32,10 @@ from evcli.engine.assembly import driver_records, spec_columns, spec_kinds, vehi
 from evcli.engine.executors import kernel_is_compiled
 from evcli.engine.run import DEFAULT_EXECUTOR, cycle_grid, simulate
 from evcli.engine.validity import REASONS, invalid_because, is_valid
-from evcli.errors import EvsimError
+from evcli.errors import CycleError, EvsimError
 from evcli.output import SWEEP_SCHEMA
 from evcli.report import trace_csv
-from evcli.resources import config_path, readable
+from evcli.resources import config_path, printable, readable, short_repr
 from evcli.spec import VehicleSpec, _format_error, flatten_spec, load_spec
 
 MAX_SWEEP_VARIANTS = 10_000_000  # a limit on the work (and the table's memory) one sweep may ask for
@@ -95,9 +95,10 @@ def _number(text: str, where: str) -> float:
         raise SweepError(f"{where}: '{text.strip()}' {exc}") from None
 
 
-def parse_vary(text: str, spec: VehicleSpec) -> Vary:
-    """``PATH=start:stop:count`` or ``PATH=a,b,c``, checked against the spec's numeric fields."""
-    where = f"--vary {text}"
+def parse_vary(text: str, spec: VehicleSpec, source: str = "--vary") -> Vary:
+    """``PATH=start:stop:count`` or ``PATH=a,b,c``, checked against the spec's numeric fields;
+    errors name ``source`` (the option, or a sweep file's vary)."""
+    where = f"{source} {text}"
     path, sep, values_text = text.partition("=")
     path = path.strip()
     if not sep or not values_text.strip():
@@ -227,21 +228,30 @@ def check_sweep_file(path: Path, data) -> dict:
 def check_samples_and_seed(samples, seed, where: str) -> None:
     """``samples`` None or a whole number >= 1, ``seed`` a whole number >= 0 (a boolean is neither)."""
     if samples is not None and (isinstance(samples, bool) or not isinstance(samples, int) or samples < 1):
-        raise SweepError(f"{where}: samples: expected a whole number >= 1 (got {samples!r})")
+        raise SweepError(f"{where}: samples: expected a whole number >= 1 (got {short_repr(samples)})")
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        raise SweepError(f"{where}: seed: expected a whole number >= 0 (got {seed!r})")
+        raise SweepError(f"{where}: seed: expected a whole number >= 0 (got {short_repr(seed)})")
 
 
 def make_plan(
-    config_label: str, spec: VehicleSpec, cycle_name: str, vary_texts: list[str], methods, samples, seed
+    config_label: str,
+    spec: VehicleSpec,
+    cycle: str | DriveCycle,
+    vary_texts: list[str],
+    methods,
+    samples,
+    seed,
+    source: str = "--vary",
 ) -> SweepPlan:
-    cycle = resolve_cycle(cycle_name)
+    """The plan of a sweep over ``cycle`` (a name, a path or a loaded cycle); ``source`` is where
+    the varied fields were given (the --vary option, or a sweep file's vary), for the errors."""
+    cycle = cycle if isinstance(cycle, DriveCycle) else resolve_cycle(cycle)
     if not vary_texts:
         raise SweepError("give at least one --vary PATH=SPEC")
-    varies = [parse_vary(text, spec) for text in vary_texts]
+    varies = [parse_vary(text, spec, source) for text in vary_texts]
     paths = [v.path for v in varies]
     if len(set(paths)) != len(paths):
-        raise SweepError(f"--vary {sorted(p for p in paths if paths.count(p) > 1)[0]}: given twice")
+        raise SweepError(f"{source} {sorted(p for p in paths if paths.count(p) > 1)[0]}: given twice")
     check_samples_and_seed(samples, seed, "--samples/--seed")
     count = samples if samples is not None else math.prod(len(v.values) for v in varies)
     if count > MAX_SWEEP_VARIANTS:
@@ -435,7 +445,7 @@ def _exclusions(method: str, simulated: np.ndarray, r: dict) -> str:
 def _sweep_markdown(plan, table, valid, problems, results, figures=()) -> str:
     count = len(valid)
     lines = [
-        f"# evsim sweep: {plan.spec.name} on {plan.cycle.name}",
+        f"# evsim sweep: {plan.spec.name} on {printable(plan.cycle.name)}",
         "",
         f"evsim {__version__}; config `{plan.config_label}`; {count} variants "
         + ("(Cartesian product)" if plan.samples is None else f"(Latin hypercube, seed {plan.seed})")
@@ -524,9 +534,13 @@ def plan_from_file(path: Path, data, methods_default) -> SweepPlan:
     method = data.get("method", methods_default)
     methods = ("backward", "forward") if method == "both" else (method,)
     if any(m not in ("backward", "forward") for m in methods):
-        raise SweepError(f"{path}: method: expected forward, backward or both (got {method!r})")
+        raise SweepError(f"{path}: method: expected forward, backward or both (got {short_repr(method)})")
     samples = data.get("samples")
     seed = data.get("seed", 0)
     check_samples_and_seed(samples, seed, str(path))
     spec = load_spec(config_path(data["config"]))
-    return make_plan(data["config"], spec, data["cycle"], data["vary"], methods, samples, seed)
+    try:
+        cycle = resolve_cycle(data["cycle"])
+    except CycleError as exc:
+        raise CycleError(f"{path}: cycle: {exc}") from None
+    return make_plan(data["config"], spec, cycle, data["vary"], methods, samples, seed, f"{path}: vary:")

@@ -42,11 +42,11 @@ def test_simulate_gives_what_evsim_run_writes(tmp_path):
 
 
 def test_changes_are_validated(focus):
-    with pytest.raises(evcli.EvsimError, match=r"body\.mass_kg: must be > 0"):
+    with pytest.raises(evcli.EvsimError, match=r"body\.mass_kg: must be >= 1\.0"):
         focus.with_values({"body.mass_kg": -1500})
     with pytest.raises(evcli.EvsimError, match=r"did you mean 'battery\.capacity_kwh'"):
         focus.with_values({"battery.capacity_kw": 30})
-    with pytest.raises(evcli.EvsimError, match="must be > 0"):  # pydantic's own copy is checked too
+    with pytest.raises(evcli.EvsimError, match=r"must be >= 1\.0"):  # pydantic's own copy is checked too
         focus.model_copy(update={"body": focus.body.model_copy(update={"mass_kg": -1.0})})
     assert focus.with_values({"body.mass_kg": 1800}).body.mass_kg == 1800
 

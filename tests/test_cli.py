@@ -168,7 +168,7 @@ BAD_INPUTS = {
     ),
     "negative mass": (
         lambda t: ["run", _focus_with(t, "mass_kg: 1700", "mass_kg: -1700"), "--cycle", "udds"],
-        ["cfg.yaml", "body.mass_kg", "must be > 0", "-1700"],
+        ["cfg.yaml", "body.mass_kg", "must be >= 1.0", "-1700"],
     ),
     "missing column": (
         lambda t: ["run", FOCUS_YAML, "--cycle", _csv(t, "time_s\n0\n1\n")],

@@ -322,3 +322,100 @@ def test_a_weak_vehicle_reports_its_misses(tmp_path):
     assert forward["distance_short_km"] > 0 and not summary["valid"]
     assert any("excursion(s) from the EPA speed band" in p for p in summary["problems"])
     assert any(p.startswith("backward: the powertrain could not deliver") for p in summary["problems"])
+
+
+# ---------------------------------------------------------------- fuzzing the sweep file, diff and names
+
+
+def _own_error(action, source: str) -> None:
+    """``action()`` returns, or raises evsim's own one-line error naming ``source``."""
+    try:
+        action()
+    except EvsimError as exc:
+        message = str(exc)
+        assert source in message and "\n" not in message and len(message) < 2000, message
+
+
+SWEEP_VALUES = st.one_of(
+    YAML_VALUES,
+    st.sampled_from(["1500:1900:3", "1500,1600", "1:2:0", "a:b:c", "1e309,1", "-1:1:2", "1500:1900:3:4"]),
+)
+
+
+@FUZZ
+@given(
+    st.dictionaries(
+        st.sampled_from(["body.mass_kg", "battery.capacity_kwh", "name", "driver.feedforward", "body.mas_kg", ""]),
+        SWEEP_VALUES,
+        max_size=3,
+    ),
+    st.sampled_from([{}, {"samples": 3}, {"samples": True}, {"seed": -1}, {"seed": "x"}, {"method": "both"}]),
+    st.sampled_from(["ece15", "nope", 5, None]),
+)
+def test_sweep_file_loader_on_random_plans(tmp_path, vary, extra, cycle):
+    """A sweep file of random varied paths and values: a plan, or one line naming the file."""
+    import yaml
+
+    from evcli.spec import read_yaml
+    from evcli.sweep import plan_from_file
+
+    path = tmp_path / "fuzz-sweep.yaml"
+    path.write_text(yaml.safe_dump({"config": str(FOCUS_YAML), "cycle": cycle, "vary": vary, **extra}))
+    _own_error(lambda: plan_from_file(path, read_yaml(path), "backward"), str(path))
+
+
+@pytest.fixture(scope="module")
+def run_summary(tmp_path_factory) -> dict:
+    out = tmp_path_factory.mktemp("diff-base") / "run"
+    assert invoke("run", FOCUS_YAML, "--cycle", "ece15", "--out", out).exit_code == 0
+    return json.loads((out / "summary.json").read_text())
+
+
+def _mutated(document, data, depth=0):
+    """``document`` with one value somewhere in it replaced by a random YAML-like value."""
+    if not isinstance(document, dict | list) or not document or depth > 4 or data.draw(st.booleans()):
+        return data.draw(YAML_VALUES)
+    keys = list(document) if isinstance(document, dict) else list(range(len(document)))
+    key = data.draw(st.sampled_from(keys))
+    copy = dict(document) if isinstance(document, dict) else list(document)
+    copy[key] = _mutated(document[key], data, depth + 1)
+    return copy
+
+
+@FUZZ
+@given(st.data())
+def test_diff_loader_on_mutated_summaries(tmp_path, run_summary, data):
+    """A run's summary.json with one value replaced anywhere: read, or one line naming the file."""
+    from evcli.diff import diff_results, load_results
+
+    path = tmp_path / "summary.json"
+    path.write_text(json.dumps(_mutated(run_summary, data)))
+    _own_error(lambda: diff_results(load_results(str(path)), load_results(str(path)), 1e-9, 1e-12), str(path))
+
+
+@FUZZ
+@given(st.binary(max_size=2000))
+def test_diff_loader_on_any_bytes(tmp_path, data):
+    from evcli.diff import load_results
+
+    path = tmp_path / "summary.json"
+    path.write_bytes(data)
+    _own_error(lambda: load_results(str(path)), str(path))
+
+
+@FUZZ
+@given(st.text(max_size=40) | st.sampled_from(["EV $\\foo$", "a\u202eb", "x\x1by", "# h\n# i", "\x00", "é" * 201]))
+def test_any_name_is_taken_as_printable_text_or_refused_in_one_line(focus, name):
+    """A vehicle name with control characters, mathtext or too many characters: refused in one
+    line, or taken; a taken name reaches the report as it is, and holds no control character."""
+    import unicodedata
+
+    data = focus.model_dump(mode="json")
+    data["name"] = name
+    try:
+        spec = spec_from_mapping(data, "names.yaml")
+    except EvsimError as exc:
+        assert str(exc).startswith("names.yaml: name: ") and "\n" not in str(exc)
+        return
+    assert spec.name == name and 0 < len(name) <= 200
+    assert not any(unicodedata.category(c) in ("Cc", "Cf", "Zl", "Zp") for c in name)

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 import math
+import subprocess
+import sys
 
 import pytest
 
@@ -225,3 +227,52 @@ def test_an_unwritable_out_is_found_before_the_simulation(tmp_path, monkeypatch)
     blocker.write_text("")
     result = invoke("run", FOCUS_YAML, "--cycle", "ece15", "--out", blocker / "out")
     assert result.exit_code == 2 and "is not a folder" in result.stderr
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "expected"),
+    [
+        ("radius_m: 0.321", "radius_m: 1.0e-300", "wheels.radius_m: must be >= 0.01 (got 1e-300)"),
+        ("capacity_kwh: 23", "capacity_kwh: 5.0e-324", "battery.capacity_kwh: must be >= 0.001 (got 5e-324)"),
+        ("internal_resistance_ohm: 0.", "internal_resistance_ohm: 1.0e-300 #", "battery.internal_resistance_ohm"),
+    ],
+)
+def test_values_beyond_floating_point_are_refused_as_input(tmp_path, old, new, expected):
+    """Row 7: a wheel of 1e-300 m (an infinite equivalent mass), a battery of 5e-324 kWh (an
+    infinite SOC drop): values inside "positive" that the model cannot compute are bad input."""
+    text = FOCUS_YAML.read_text()
+    assert old in text
+    config = tmp_path / "absurd.yaml"
+    config.write_text(text.replace(old, new, 1))
+    result = invoke("validate", config)
+    assert result.exit_code == 2 and expected in result.stderr and result.stderr.count("\n") == 1
+
+
+def test_a_result_with_infinite_figures_is_never_valid(focus):
+    """Row 7, behind the spec's floors: a battery record of 5e-324 Ah put straight into the engine
+    gives an infinite SOC drop; the result is invalid for that reason, in both methods."""
+    from evcli.cycles import resolve_cycle
+    from evcli.engine.assembly import assemble
+    from evcli.engine.run import cycle_grid, simulate
+    from evcli.engine.validity import invalid_because, is_valid
+
+    vehicle, driver, dt = assemble([focus, focus])
+    vehicle.battery["capacity_ah"][0] = 5e-324
+    for method in ("backward", "forward"):
+        summary = simulate(method, vehicle, driver, cycle_grid(method, resolve_cycle("ece15"), dt), False).summary
+        assert math.isinf(summary["soc_drop_pct"][0]) and math.isfinite(summary["soc_drop_pct"][1])
+        assert list(invalid_because(method, summary)["not_computable"]) == [True, False]
+        assert not is_valid(method, summary)[0]
+
+
+def test_an_alias_chain_in_a_sweep_file_is_one_line_not_a_hang(tmp_path):
+    """Row 10: 48 aliases (under the limit of 100), each doubling the one before: 2**48 values
+    once expanded. Refused as it is read, in a subprocess so that a regression cannot hang the suite."""
+    chain = ["  a0: &a0 [1, 1]"] + [f"  a{i}: &a{i} [*a{i - 1}, *a{i - 1}]" for i in range(1, 49)]
+    sweep = tmp_path / "chain.yaml"
+    sweep.write_text(f"config: {FOCUS_YAML}\ncycle: ece15\nvary:\n  body.mass_kg: 1500:1700:3\n"
+                     "seed:\n" + "\n".join(chain) + "\nsamples: *a48\n")  # fmt: skip
+    done = subprocess.run([sys.executable, "-m", "evcli", "sweep", str(sweep), "--out", str(tmp_path / "o")],
+                          capture_output=True, text=True, timeout=60)  # fmt: skip
+    assert done.returncode == 2 and "aliases expand to more than 100,000 values" in done.stderr
+    assert done.stderr.count("\n") == 1 and not (tmp_path / "o").exists()

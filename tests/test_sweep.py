@@ -90,7 +90,7 @@ def test_a_sweep_file_runs_like_the_options(tmp_path):
         ("driver.feedforward=0,1", ["driver.feedforward is not a numeric field"]),
         ("body.mass_kg=1500:1900:0", ["has no points"]),
         ("body.mass_kg=1500,heavy", ["'heavy' is not a number"]),
-        ("body.mass_kg=1500,-5", ["body.mass_kg: must be > 0", "-5"]),
+        ("body.mass_kg=1500,-5", ["body.mass_kg: must be >= 1.0", "-5"]),
         ("body.mass_kg", ["expected PATH=start:stop:count"]),
     ],
 )

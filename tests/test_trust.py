@@ -207,7 +207,7 @@ def test_validate_lists_every_problem_of_a_config_one_line_each(tmp_path):
     result = invoke("validate", config)
     assert result.exit_code == 2
     lines = result.stderr.splitlines()
-    assert any("body.mass_kg: must be > 0" in line for line in lines)
+    assert any("body.mass_kg: must be >= 1.0" in line for line in lines)
     assert any("transmission.gear_rato: unknown key; did you mean 'gear_ratio'?" in line for line in lines)
     assert any("transmission.gear_ratio: required field is missing" in line for line in lines)
     assert all(line.startswith("evsim: error: ") for line in lines) and len(lines) == 3

@@ -73,7 +73,10 @@ def simulate(
                 f"{trace_bytes / 2**30:.1f} GiB; evsim holds at most {MAX_TRACE_BYTES / 2**30:g} GiB "
                 "(raise simulation.time_step_s, shorten the cycle, or sweep without --traces)"
             )
-    totals, rows = run(executor, method, vehicle, driver, schedule_of(grid), keep_traces)
-    named = {name: totals[:, i] for i, name in enumerate(TOTALS)}
-    trace = Trace(method, grid, rows, named["driven_rows"].astype(int)) if keep_traces else None
-    return BatchResult(method, grid, summary_from_totals(named, vehicle, grid), trace)
+    # numpy's floating-point warnings are not how a user learns of an overflow: a figure that
+    # came out infinite or NaN makes the result invalid, and the problem says which (validity.py)
+    with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
+        totals, rows = run(executor, method, vehicle, driver, schedule_of(grid), keep_traces)
+        named = {name: totals[:, i] for i, name in enumerate(TOTALS)}
+        trace = Trace(method, grid, rows, named["driven_rows"].astype(int)) if keep_traces else None
+        return BatchResult(method, grid, summary_from_totals(named, vehicle, grid), trace)

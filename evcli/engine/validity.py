@@ -9,7 +9,10 @@ floor:
   counterpart of an excursion, held to the same 2 s: the Focus on US06 misses the demand in two
   single steps of 1 s (535 N and 923 N), 0.047 % of its traction energy, and is a valid result;
   a miss that lasts means the car cannot do what the cycle asks;
-- both: the battery did not reach its SOC floor (the drive ended there).
+- both: the battery did not reach its SOC floor (the drive ended there), and every figure that
+  any drive defines (distance, time, SOC, each energy) came out finite: a configuration inside
+  its bounds can still be beyond floating point (a wheel of 1e-300 m, a battery of 5e-324 kWh),
+  and its infinities are not a result.
 
 The rule reads a method's summary figures, one value per vehicle or (N,) arrays alike.
 """
@@ -25,7 +28,20 @@ REASONS = {
     "shortfall": "fell short of the cycle's demand",
     "left_band": "left the EPA speed band",
     "soc_floor": "reached the SOC floor",
+    "not_computable": "gave figures that are infinite or undefined",
 }
+
+
+def always_defined(name: str) -> bool:
+    """Whether every drive defines summary figure ``name`` (others, such as the regeneration
+    efficiency of a drive that never brakes, may be undefined)."""
+    return name.endswith("_kwh") or name in ("distance_km", "duration_s", "initial_soc_pct", "final_soc_pct")
+
+
+def non_finite(summary) -> np.ndarray:
+    """Whether any always-defined figure of a summary is infinite or NaN (bool, or (N,) array)."""
+    figures = [np.asarray(value, dtype=float) for name, value in summary.items() if always_defined(name)]
+    return np.logical_or.reduce([~np.isfinite(value) for value in figures])
 
 
 def invalid_because(method: str, summary) -> dict[str, np.ndarray]:
@@ -36,6 +52,7 @@ def invalid_because(method: str, summary) -> dict[str, np.ndarray]:
         "shortfall": shortfall if method == "backward" else np.zeros_like(shortfall),
         "left_band": left_band if method == "forward" else np.zeros_like(left_band),
         "soc_floor": np.asarray(summary["range_at_soc_floor"]) == 1.0,
+        "not_computable": non_finite(summary),
     }
 
 
