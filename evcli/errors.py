@@ -1,6 +1,7 @@
 """evsim's own errors. Each maps to an exit code; the CLI prints the message as one line.
 
-Exit codes follow ruff: 0 all fine, 1 a run finished but a check failed, 2 bad input or options.
+Exit codes follow ruff: 0 all fine, 1 a run finished but a check failed, 2 bad input or options;
+3 is the CLI's own for an exception that is not one of these (a bug), and 130 an interrupt.
 """
 
 

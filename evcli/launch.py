@@ -24,16 +24,30 @@ def terminated(signum, frame) -> None:
     raise KeyboardInterrupt
 
 
+# Every process the CLI forks (the drawing process, batch workers) takes a worker's signals from
+# its first instant: Ctrl-C is the main process's to handle, and SIGTERM ends the worker quietly.
+# The two signals are held over the fork, so that none reaches the child before it has them.
+_INTERRUPTS = {signal.SIGINT, signal.SIGTERM}
+_mask_before_fork: list[set] = []
+
+
+def _hold_interrupts() -> None:
+    _mask_before_fork.append(signal.pthread_sigmask(signal.SIG_BLOCK, _INTERRUPTS))
+
+
+def _release_interrupts() -> None:
+    signal.pthread_sigmask(signal.SIG_SETMASK, _mask_before_fork.pop())
+
+
 def _worker_signals() -> None:
-    """In every process the CLI forks (the drawing process, batch workers), from its first
-    instant: Ctrl-C is the main process's to handle, and SIGTERM ends the worker quietly."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    _release_interrupts()
 
 
 def main() -> None:
     signal.signal(signal.SIGTERM, terminated)
-    os.register_at_fork(after_in_child=_worker_signals)
+    os.register_at_fork(before=_hold_interrupts, after_in_parent=_release_interrupts, after_in_child=_worker_signals)
     drawing = None
     try:
         from evcli import drawing
