@@ -18,9 +18,9 @@ from pathlib import Path
 
 from tabulate import tabulate
 
-from evcli import __version__
+from evcli import __version__, interrupts
 from evcli.cycles import DriveCycle, resolve_cycle
-from evcli.drawing import draw_each, ignore_interrupts
+from evcli.drawing import draw_each
 from evcli.engine.run import DEFAULT_EXECUTOR
 from evcli.errors import ConfigError, EvsimError
 from evcli.output import BATCH_SCHEMA, write_files
@@ -165,10 +165,11 @@ def run_batch(
             progress(len(group))
     else:
         workers = min(jobs, len(plans) if plots else len(groups))
-        with ProcessPoolExecutor(max_workers=workers, initializer=ignore_interrupts) as pool:
-            simulated = {
-                pool.submit(_run_group, group, methods, staging, plots, False, executor): group for group in groups
-            }
+        with ProcessPoolExecutor(max_workers=workers, initializer=interrupts.worker_signals) as pool:
+            with interrupts.held():  # the first submissions fork the workers: an interrupt waits for them
+                simulated = {
+                    pool.submit(_run_group, group, methods, staging, plots, False, executor): group for group in groups
+                }
             drawn = {}
             for future in as_completed(simulated):
                 group_documents, figure_jobs = future.result()

@@ -8,7 +8,6 @@ stderr, never a traceback.
 from __future__ import annotations
 
 import os
-import signal
 import sys
 import tempfile
 import traceback
@@ -21,7 +20,7 @@ import typer
 from rich.console import Console
 from tabulate import tabulate
 
-from evcli import __version__, launch, output, resources, units
+from evcli import __version__, interrupts, output, resources, units
 from evcli.batch import DEFAULT_CYCLES, batch_files, plan_batch, run_batch, summary_table
 from evcli.cycles import ALIASES, bundled_cycle_names, resolve_cycle
 from evcli.diff import diff_json, diff_markdown, diff_results, load_results
@@ -550,8 +549,10 @@ def run_cli(argv: list[str] | None = None) -> int:
 
 def main() -> None:
     """Console-script entry point."""
-    signal.signal(signal.SIGTERM, launch.terminated)
-    sys.exit(run_cli())
+    interrupts.install()
+    code = run_cli()
+    interrupts.ignore()  # the command is done: an interrupt now would only spoil its exit code
+    sys.exit(code)
 
 
 if __name__ == "__main__":

@@ -11,10 +11,11 @@ from __future__ import annotations
 
 import multiprocessing
 import os
-import signal
 import sys
 from concurrent.futures import Future, ProcessPoolExecutor
 from multiprocessing import get_context
+
+from evcli import interrupts
 
 _early: ProcessPoolExecutor | None = None  # forked by start_early, until drawing_pool takes it
 
@@ -33,7 +34,8 @@ def drawing_pool(import_matplotlib: bool = True) -> ProcessPoolExecutor | None:
     pool = ProcessPoolExecutor(
         max_workers=1, mp_context=get_context("fork"), initializer=_start_worker, initargs=(import_matplotlib,)
     )
-    pool.submit(int)  # a pool forks its worker at its first job: now, so that it imports meanwhile
+    with interrupts.held():  # an interrupt waits for the fork
+        pool.submit(int)  # a pool forks its worker at its first job: now, so that it imports meanwhile
     return pool
 
 
@@ -86,16 +88,8 @@ def draw_each(jobs: list[tuple]) -> list[bytes]:
     return [draw(job) for job in jobs]
 
 
-def ignore_interrupts() -> None:
-    """A worker process's start: Ctrl-C is the main process's to handle (it ends the workers), so
-    a worker does not die of it with a traceback of its own; SIGTERM (to the whole process group)
-    ends a worker at once, quietly, not through the main process's handler."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
-
-
 def _start_worker(import_matplotlib: bool) -> None:
-    ignore_interrupts()
+    interrupts.worker_signals()
     if import_matplotlib:
         _import_matplotlib()
 

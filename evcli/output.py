@@ -15,7 +15,6 @@ import json
 import os
 import re
 import shutil
-import signal
 import tempfile
 from collections.abc import Iterator
 from concurrent.futures import Future
@@ -23,6 +22,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from evcli import interrupts
 from evcli.errors import OutputError
 
 RUN_SCHEMA = "evsim.run/1"
@@ -168,21 +168,6 @@ def _remove_if_empty(folders: list[Path]) -> None:
             return
 
 
-@contextmanager
-def _signals_held() -> Iterator[None]:
-    """Ctrl-C and SIGTERM wait until the block is done (two renames: never half of them)."""
-    held = {signal.SIGINT, signal.SIGTERM}
-    try:
-        previous = signal.pthread_sigmask(signal.SIG_BLOCK, held)
-    except (AttributeError, OSError, ValueError):  # not POSIX, or not the main thread
-        yield
-        return
-    try:
-        yield
-    finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
-
-
 @dataclass
 class Outcome:
     """What writing a result folder did besides writing it."""
@@ -212,7 +197,7 @@ def _move_into_place(staging: Path, target: Path, replacing: bool) -> None:
     """Rename ``staging`` to ``target`` (the earlier ``target`` first set aside, then removed)."""
     old = Path(tempfile.mkdtemp(prefix=_hidden_prefix(target, "old"), dir=target.parent)) if replacing else None
     try:
-        with _signals_held():
+        with interrupts.held():  # never half of the two renames
             if old is not None:
                 os.rename(target, old / target.name)
             try:

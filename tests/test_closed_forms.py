@@ -108,7 +108,7 @@ def test_coast_down_matches_the_analytic_solution(focus):
     b_n_per_v2 = 0.5 * rl.air_density_kg_m3 * rl.drag_coefficient * rl.frontal_area_m2
     from evcli.engine.assembly import assemble
 
-    m_eq = float(assemble([focus])[0].body["equivalent_mass_kg"][0])
+    m_eq = float(assemble([focus])[0].body.equivalent_mass_kg[0])
     t = trace["time_s"]
     phase = math.atan(v0 * math.sqrt(b_n_per_v2 / a_n)) - math.sqrt(a_n * b_n_per_v2) * t / m_eq
     analytic = np.where(phase > 0, math.sqrt(a_n / b_n_per_v2) * np.tan(np.maximum(phase, 0.0)), 0.0)

@@ -18,7 +18,6 @@ from evcli.control.pid import pid_pedal
 from evcli.cycles import resolve_cycle
 from evcli.engine.assembly import ASSEMBLY, spec_columns, spec_kinds, vehicle_records
 from evcli.engine.records import Vehicle as VehicleRecords
-from evcli.engine.records import as_columns
 from evcli.physics import brakes, powertrain, road_load, transmission
 from evcli.spec import KINDS, load_spec
 from tests.conftest import FOCUS_YAML, run_one, variant
@@ -33,11 +32,11 @@ SPEEDS_MPS = np.linspace(0.0, 60.0, 601)
 
 
 def _vehicle_of(section: str, kind: str) -> VehicleRecords:
-    """The example vehicle of a kind, its records as columns (the numpy executor's view)."""
+    """The example vehicle of a kind, its records of columns (as the numpy executor reads them)."""
     spec = load_spec(EXAMPLES[(section, kind)])
     assert spec_kinds(spec)[section] == kind
     records = vehicle_records(spec_columns([spec]), spec_kinds(spec))
-    return VehicleRecords(*(as_columns(r) for r in records))
+    return records
 
 
 def test_every_kind_has_an_example_and_an_assembly_case():
@@ -136,7 +135,7 @@ def test_regen_fade_is_a_continuous_share():
 @pytest.mark.parametrize(("section", "kind"), [c for c in KIND_CASES if c.values[0] == "driver"])
 def test_driver_pedal_stays_in_range_and_does_not_wind_up(section, kind):
     spec = load_spec(EXAMPLES[(section, kind)])
-    driver = as_columns(ASSEMBLY[section][kind](spec_columns([spec])))
+    driver = ASSEMBLY[section][kind](spec_columns([spec]))
     errors = np.linspace(-30.0, 30.0, 61)
     pedal, integral = pid_pedal(driver, errors, np.zeros_like(errors), np.zeros_like(errors), 0.0, 0.1)
     assert np.all(np.abs(pedal) <= 1.0)

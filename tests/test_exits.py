@@ -183,16 +183,16 @@ def test_sigterm_at_any_moment_of_a_run_ends_it_cleanly(tmp_path, delay_s):
 
 
 def test_sigterm_to_a_sweep_s_process_group_is_one_line(tmp_path):
-    """Row 16: the workers end quietly; the main process says it was interrupted."""
+    """Row 16: SIGTERM to the process group while the sweep simulates (its staging folder is
+    there): the workers end quietly, the main process says it was interrupted, nothing is left."""
     command = [sys.executable, "-m", "evcli", "sweep", str(FOCUS_YAML), "--cycle", "udds", "--method", "forward",
-               "--vary", "body.mass_kg=1200:2200:4000", "--out", str(tmp_path / "out")]  # fmt: skip
+               "--vary", "body.mass_kg=1200:2200:40000", "--out", str(tmp_path / "out")]  # fmt: skip
     child = subprocess.Popen(command, cwd=REPO, stderr=subprocess.PIPE, text=True, start_new_session=True)
-    time.sleep(2.0)
+    deadline = time.monotonic() + 120
+    while not any(p.name.startswith(".out.tmp-") for p in tmp_path.iterdir()) and time.monotonic() < deadline:
+        time.sleep(0.01)
     os.killpg(child.pid, signal.SIGTERM)
     stderr = child.communicate(timeout=120)[1]
-    assert "Traceback" not in stderr
-    if child.returncode == 130:
-        assert stderr.splitlines()[-1] == "evsim: interrupted; no results were written"
-        assert list(tmp_path.iterdir()) == []
-    else:
-        assert child.returncode == 0
+    assert "Traceback" not in stderr and child.returncode == 130, stderr
+    assert stderr.splitlines()[-1] == "evsim: interrupted; no results were written"
+    assert list(tmp_path.iterdir()) == []

@@ -257,7 +257,7 @@ def test_a_result_with_infinite_figures_is_never_valid(focus):
     from evcli.engine.validity import invalid_because, is_valid
 
     vehicle, driver, dt = assemble([focus, focus])
-    vehicle.battery["capacity_ah"][0] = 5e-324
+    vehicle.battery.capacity_ah[0] = 5e-324
     for method in ("backward", "forward"):
         summary = simulate(method, vehicle, driver, cycle_grid(method, resolve_cycle("ece15"), dt), False).summary
         assert math.isinf(summary["soc_drop_pct"][0]) and math.isfinite(summary["soc_drop_pct"][1])

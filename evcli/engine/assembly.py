@@ -5,8 +5,8 @@ Assembly works on *columns*: a mapping from each dotted spec path (as ``evsim va
 it) to N values. A list of specs gives such columns, and so does a sweep (its base spec
 broadcast, with the varied paths replaced), without building N spec objects. Each component
 kind has one assembly case in ``ASSEMBLY``: it reads its section's columns and returns the
-record the physics of that kind reads. Vehicles of one batch share their kinds
-(:func:`kind_groups` splits a list of specs that do not).
+record the physics of that kind reads (its NamedTuple in ``records``, a column a field).
+Vehicles of one batch share their kinds (:func:`kind_groups` splits a list of specs that do not).
 """
 
 from __future__ import annotations
@@ -16,7 +16,19 @@ from collections.abc import Callable, Mapping, Sequence
 import numpy as np
 
 from evcli import units
-from evcli.engine.records import Vehicle, record
+from evcli.engine.records import (
+    Auxiliaries,
+    Body,
+    Brakes,
+    FixedRatioTransmission,
+    InternalResistanceBattery,
+    LossConstantsMotor,
+    PhysicalRoadLoad,
+    PidDriver,
+    Regen,
+    Vehicle,
+    Wheels,
+)
 from evcli.errors import SimulationError
 from evcli.physics import battery
 from evcli.physics.road_load import equivalent_mass_kg
@@ -56,8 +68,8 @@ def _col(columns: Columns, path: str) -> np.ndarray:
 # --- one assembly case per component kind -----------------------------------------------------------
 
 
-def _physical_road_load(c: Columns) -> np.ndarray:
-    return record(
+def _physical_road_load(c: Columns) -> PhysicalRoadLoad:
+    return PhysicalRoadLoad(
         drag_coefficient=_col(c, "road_load.drag_coefficient"),
         frontal_area_m2=_col(c, "road_load.frontal_area_m2"),
         rolling_resistance_coefficient=_col(c, "road_load.rolling_resistance_coefficient"),
@@ -65,15 +77,15 @@ def _physical_road_load(c: Columns) -> np.ndarray:
     )
 
 
-def _fixed_ratio_transmission(c: Columns) -> np.ndarray:
-    return record(
+def _fixed_ratio_transmission(c: Columns) -> FixedRatioTransmission:
+    return FixedRatioTransmission(
         gear_ratio=_col(c, "transmission.gear_ratio"),
         efficiency=units.pct_to_frac(_col(c, "transmission.efficiency_pct")),
     )
 
 
-def _loss_constants_motor(c: Columns) -> np.ndarray:
-    return record(
+def _loss_constants_motor(c: Columns) -> LossConstantsMotor:
+    return LossConstantsMotor(
         max_torque_nm=_col(c, "motor.max_torque_nm"),
         max_power_w=_col(c, "motor.max_power_kw") * units.W_PER_KW,
         copper_loss_coeff=_col(c, "motor.copper_loss_coeff_w_per_nm2"),
@@ -84,9 +96,9 @@ def _loss_constants_motor(c: Columns) -> np.ndarray:
     )
 
 
-def _internal_resistance_battery(c: Columns) -> np.ndarray:
+def _internal_resistance_battery(c: Columns) -> InternalResistanceBattery:
     voc_v, r_ohm = _col(c, "battery.open_circuit_voltage_v"), _col(c, "battery.internal_resistance_ohm")
-    return record(
+    return InternalResistanceBattery(
         capacity_ah=_col(c, "battery.capacity_kwh") * units.W_PER_KW / voc_v,
         open_circuit_voltage_v=voc_v,
         internal_resistance_ohm=r_ohm,
@@ -98,8 +110,8 @@ def _internal_resistance_battery(c: Columns) -> np.ndarray:
     )
 
 
-def _pid_driver(c: Columns) -> np.ndarray:
-    return record(
+def _pid_driver(c: Columns) -> PidDriver:
+    return PidDriver(
         kp_per_mps=_col(c, "driver.kp_per_mps"),
         ki_per_m=_col(c, "driver.ki_per_m"),
         kd_s_per_m=_col(c, "driver.kd_s_per_m"),
@@ -107,7 +119,7 @@ def _pid_driver(c: Columns) -> np.ndarray:
     )
 
 
-ASSEMBLY: dict[str, dict[str, Callable[[Columns], np.ndarray]]] = {
+ASSEMBLY: dict[str, dict[str, Callable[[Columns], tuple]]] = {
     "road_load": {"physical": _physical_road_load},
     "transmission": {"fixed_ratio": _fixed_ratio_transmission},
     "motor": {"loss_constants": _loss_constants_motor},
@@ -117,7 +129,7 @@ ASSEMBLY: dict[str, dict[str, Callable[[Columns], np.ndarray]]] = {
 assert set(ASSEMBLY) == set(KIND_SECTIONS), "every section with kinds needs its assembly cases"
 
 
-def _assemble(section: str, kinds: Mapping[str, str], columns: Columns) -> np.ndarray:
+def _assemble(section: str, kinds: Mapping[str, str], columns: Columns) -> tuple:
     return ASSEMBLY[section][kinds[section]](columns)
 
 
@@ -127,32 +139,32 @@ def vehicle_records(columns: Columns, kinds: Mapping[str, str]) -> Vehicle:
     radius_m = _col(columns, "wheels.radius_m")
     ratio = _col(columns, "transmission.gear_ratio")
     return Vehicle(
-        body=record(
+        body=Body(
             mass_kg=mass_kg,
             equivalent_mass_kg=equivalent_mass_kg(
                 mass_kg, _col(columns, "wheels.inertia_kg_m2"), _col(columns, "motor.inertia_kg_m2"), ratio, radius_m
             ),
         ),
         road_load=_assemble("road_load", kinds, columns),
-        wheels=record(radius_m=radius_m),
+        wheels=Wheels(radius_m=radius_m),
         transmission=_assemble("transmission", kinds, columns),
         motor=_assemble("motor", kinds, columns),
-        regen=record(
+        regen=Regen(
             fade_zero_speed_mps=units.kmh_to_mps(_col(columns, "regen.fade_zero_speed_kmh")),
             fade_full_speed_mps=units.kmh_to_mps(_col(columns, "regen.fade_full_speed_kmh")),
         ),
-        brakes=record(max_force_n=mass_kg * _col(columns, "brakes.max_deceleration_mps2")),
+        brakes=Brakes(max_force_n=mass_kg * _col(columns, "brakes.max_deceleration_mps2")),
         battery=_assemble("battery", kinds, columns),
-        auxiliaries=record(power_w=_col(columns, "auxiliaries.power_w")),
+        auxiliaries=Auxiliaries(power_w=_col(columns, "auxiliaries.power_w")),
     )
 
 
-def driver_records(columns: Columns, kinds: Mapping[str, str]) -> np.ndarray:
+def driver_records(columns: Columns, kinds: Mapping[str, str]) -> tuple:
     """The driver records of N vehicles (the driver is not part of the vehicle)."""
     return _assemble("driver", kinds, columns)
 
 
-def assemble(specs: Sequence[VehicleSpec]) -> tuple[Vehicle, np.ndarray, float]:
+def assemble(specs: Sequence[VehicleSpec]) -> tuple[Vehicle, tuple, float]:
     """(vehicle records, driver records, time step [s]) of N specs that share their kinds and
     time step (see :func:`kind_groups`)."""
     kinds = spec_kinds(specs[0]) if specs else {}

@@ -8,10 +8,15 @@ vehicle. One loop, two ways to run it (``executors.py``).
 
 from __future__ import annotations
 
-import numpy as np
-
 from evcli.engine.records import ScheduleStep
-from evcli.engine.step import backward_step, forward_step, initial_row, initial_state
+from evcli.engine.step import (
+    backward_step,
+    feedforward_pedal_frac,
+    forward_step,
+    grade_along_course,
+    initial_row,
+    initial_state,
+)
 from evcli.engine.totals import add_step, initial_totals
 from evcli.physics import jitable
 
@@ -48,9 +53,9 @@ def drive(forward, vehicle, driver, table, start, course_m, course_grade_frac, o
         schedule = schedule_step(table, k)
         live = state.driving
         if forward:
-            # the grade where the vehicle is, which is not where the schedule is
-            grade_frac = np.interp(state.distance_m, course_m, course_grade_frac) if has_grade else 0.0
-            state, row = forward_step(vehicle, driver, state, schedule, grade_frac, any_feedforward, time_step_s)
+            grade_frac = grade_along_course(state.distance_m, course_m, course_grade_frac) if has_grade else 0.0
+            feedforward = feedforward_pedal_frac(vehicle, driver, schedule) if any_feedforward else 0.0
+            state, row = forward_step(vehicle, driver, state, schedule, grade_frac, feedforward, time_step_s)
         else:
             state, row = backward_step(vehicle, state, schedule, time_step_s)
         totals = add_step(totals, row, live, state.driving, k, schedule.band_low_mps, schedule.band_high_mps, vehicle)

@@ -1,5 +1,6 @@
-"""The two executors of :func:`drive.drive`: numpy, vectorised over the N vehicles of a batch, and
-compiled, numba running the same drive once per vehicle on every core.
+"""The two executors of the drive: numpy (``drive.py``), vectorised over the N vehicles of a batch,
+and compiled (``kernel.py``), numba driving blocks of vehicles side by side on every core; both
+take the step rules of ``step.py``.
 
 Both take a batch's component records and a :class:`Schedule`, and give the run's totals, shape
 (N, len(TOTALS)), and, when asked, its trace rows, shape (N, steps + 1, len(TRACE_COLUMNS)). They
@@ -17,7 +18,7 @@ import numpy as np
 from evcli.cycles import CycleGrid
 from evcli.drive_quality import epa_band_mps
 from evcli.engine.drive import SCHEDULE_COLUMNS, drive
-from evcli.engine.records import TRACE_COLUMNS, Vehicle, as_columns
+from evcli.engine.records import TRACE_COLUMNS, Vehicle, vehicle_count
 from evcli.engine.totals import TOTALS
 
 EXECUTORS = ("compiled", "numpy")
@@ -66,39 +67,38 @@ def schedule_of(grid: CycleGrid) -> Schedule:
     )
 
 
-def _schedule_args(schedule: Schedule, driver: np.ndarray) -> tuple:
+def _schedule_args(schedule: Schedule, driver: tuple) -> tuple:
     """What :func:`drive.drive` reads of the schedule, in its order: table, start, course
     (distance, grade), options (the cycle has a grade, some driver uses feed-forward), step."""
-    options = (schedule.has_grade, bool(np.any(driver["feedforward"])))
+    options = (schedule.has_grade, bool(np.any(driver.feedforward)))
     course = (schedule.course_m, schedule.course_grade_frac)
     return (schedule.table, schedule.start, *course, options, schedule.time_step_s)
 
 
-def run_numpy(method: str, vehicle: Vehicle, driver: np.ndarray, schedule: Schedule, keep_trace: bool):
+def run_numpy(method: str, vehicle: Vehicle, driver: tuple, schedule: Schedule, keep_trace: bool):
     """(totals (N, TOTALS), rows (N, steps + 1, TRACE_COLUMNS) or None) with numpy."""
-    n = len(vehicle.body)
-    columns = Vehicle(*(as_columns(r) for r in vehicle))
+    n = vehicle_count(vehicle)
     rows = np.zeros((schedule.steps + 1, len(TRACE_COLUMNS), n) if keep_trace else (1, len(TRACE_COLUMNS), n))
-    totals = drive(method == "forward", columns, as_columns(driver), *_schedule_args(schedule, driver), rows)
+    totals = drive(method == "forward", vehicle, driver, *_schedule_args(schedule, driver), rows)
     totals_out = np.column_stack([np.broadcast_to(np.asarray(value, dtype=float), (n,)) for value in totals])
     return totals_out, (np.ascontiguousarray(rows.transpose(2, 0, 1)) if keep_trace else None)
 
 
-def run_compiled(method: str, vehicle: Vehicle, driver: np.ndarray, schedule: Schedule, keep_trace: bool):
+def run_compiled(method: str, vehicle: Vehicle, driver: tuple, schedule: Schedule, keep_trace: bool):
     """(totals (N, TOTALS), rows (N, steps + 1, TRACE_COLUMNS) or None) with numba."""
     from evcli.engine.kernel import drive_each as kernel  # numba is imported only here
 
-    n = len(vehicle.body)
+    n = vehicle_count(vehicle)
     rows = np.zeros((n, schedule.steps + 1, len(TRACE_COLUMNS)) if keep_trace else (n, 1, len(TRACE_COLUMNS)))
     totals = np.empty((n, len(TOTALS)))
-    kernel(method == "forward", *vehicle, driver, *_schedule_args(schedule, driver), rows, totals)
+    kernel(method == "forward", vehicle, driver, *_schedule_args(schedule, driver), rows, totals)
     return totals, (rows if keep_trace else None)
 
 
 RUNNERS = {"numpy": run_numpy, "compiled": run_compiled}
 
 
-def run(executor: str, method: str, vehicle: Vehicle, driver: np.ndarray, schedule: Schedule, keep_trace: bool):
+def run(executor: str, method: str, vehicle: Vehicle, driver: tuple, schedule: Schedule, keep_trace: bool):
     """Drive N vehicles over a schedule with ``executor``; see :func:`run_numpy`."""
     return RUNNERS[executor](method, vehicle, driver, schedule, keep_trace)
 

@@ -1,17 +1,33 @@
-"""The compiled executor's kernels: :func:`drive.drive` once per vehicle, in one thread (a few
-vehicles: `evsim run`, `evsim batch`) or with the vehicles spread over the cores (a sweep's
-thousands). Importing this module imports numba; a kernel's first call after an install (or after
-an edit of the model) compiles it, later calls load it from the cache (``kernel_cache.py``)."""
+"""The compiled executor's kernels: the drive of ``drive.py`` for blocks of vehicles side by side,
+the step rules of ``step.py`` in a loop over the block that LLVM vectorises (one vehicle a SIMD
+lane), in one thread (a few vehicles: `evsim run`, `evsim batch`) or in a thread a core, the
+blocks shared out (a sweep's thousands; the kernel releases the GIL, and no numba threading
+layer is involved, so `evsim batch` may fork its workers safely). Importing this module imports
+numba; a kernel's first call after an install (or after an edit of the model) compiles it, later
+calls load it from the cache (``kernel_cache.py``)."""
 
 from __future__ import annotations
 
+import functools
+import os
 import sys
+from concurrent.futures import ThreadPoolExecutor
 
 import numba
+import numpy as np
 
-from evcli.engine.drive import drive
+from evcli.engine.drive import schedule_step
 from evcli.engine.kernel_cache import kernel_cache_dir
-from evcli.engine.records import Vehicle
+from evcli.engine.lanes import blank, lane, pack, put, store, take
+from evcli.engine.step import (
+    backward_step,
+    feedforward_pedal_frac,
+    forward_step,
+    grade_along_course,
+    initial_row,
+    initial_state,
+)
+from evcli.engine.totals import add_step, initial_totals
 
 # numba's array functions probe SciPy's BLAS when they are imported (for one np.correlate helper):
 # that imports SciPy's linalg and numpy.f2py and starts OpenBLAS's threads, 0.16 s of every
@@ -34,62 +50,113 @@ def _import_numba_arrays_without_blas_probe() -> None:
 
 _import_numba_arrays_without_blas_probe()
 
-PARALLEL_FROM_VEHICLES = 64  # fewer vehicles run in one thread: loading the parallel kernel costs 0.15 s more
+PARALLEL_FROM_VEHICLES = 64  # fewer vehicles run in one thread (a thread's start is not worth it)
+BLOCK = 16  # vehicles driven side by side, a SIMD lane each (four to an AVX2 instruction)
 
-# numba's own work queue: fork-safe (GNU OpenMP is not, and `evsim batch` forks worker processes)
-numba.config.THREADING_LAYER = "workqueue"
-_previous_cache_dir = numba.config.CACHE_DIR
-numba.config.CACHE_DIR = str(kernel_cache_dir())  # read by numba when a decorator sets up its cache
 OPTIONS = {"cache": True, "error_model": "numpy", "nogil": True}
 
 
-@numba.njit(**OPTIONS)
-def drive_one(
-    forward, j, body, road, wheels, trans, motor, regen, brakes, battery, aux, driver, table, start_values,
-    course_m, course_grade_frac, options, time_step_s, rows, totals_out,
-):  # fmt: skip
-    """:func:`drive.drive` for vehicle j (its records' entry j, its rows ``rows[j]``), its totals
-    into ``totals_out[j]``."""
-    vehicle = Vehicle(body[j], road[j], wheels[j], trans[j], motor[j], regen[j], brakes[j], battery[j], aux[j])
-    totals = drive(
-        forward, vehicle, driver[j], table, start_values, course_m, course_grade_frac, options, time_step_s, rows[j]
-    )
-    for i in range(len(totals)):
-        totals_out[j, i] = totals[i]
+def _cached_in_evsim_cache(function):
+    """``numba.njit(**OPTIONS)``, its cache in evsim's folder for this model source
+    (``kernel_cache.py``): numba reads the folder when the decorator sets up the cache."""
+    previous, numba.config.CACHE_DIR = numba.config.CACHE_DIR, str(kernel_cache_dir())
+    try:
+        return numba.njit(**OPTIONS)(function)
+    finally:
+        numba.config.CACHE_DIR = previous
 
 
-# two kernels of their own names (numba's cache tells builds apart by name and signature, not by
-# the parallel flag): one thread for a few vehicles, every core for many
-@numba.njit(**OPTIONS)
-def drive_each_serial(
-    forward, body, road, wheels, trans, motor, regen, brakes, battery, aux, driver, table, start_values, course_m,
-    course_grade_frac, options, time_step_s, rows, totals_out,
-):  # fmt: skip
-    """:func:`drive_one` for every vehicle, in this thread."""
-    for j in range(body.shape[0]):
-        drive_one(
-            forward, j, body, road, wheels, trans, motor, regen, brakes, battery, aux, driver, table, start_values,
-            course_m, course_grade_frac, options, time_step_s, rows, totals_out,
-        )  # fmt: skip
+@functools.cache
+def kernel_for(forward: bool, keep: bool, feedforward: bool):
+    """The drive of blocks of vehicles with one method's step rule (``forward``), keeping traces
+    or not (``keep``), with the drivers' feed-forward or without it (``feedforward``). The three
+    are constants of the compiled code, so that each kernel holds one loop over the block with
+    the other branches gone: a loop that may take either step rule or store rows does not
+    vectorise. A kernel is compiled when first asked for (`evsim run` keeps traces, a sweep does
+    not), and cached."""
+
+    @_cached_in_evsim_cache
+    def drive_blocks(
+        vehicles, a_vehicle, drivers, a_driver, table, start, course_m, course_grade_frac, options, time_step_s,
+        first, last, rows, totals_out,
+    ):  # fmt: skip
+        """Vehicles ``first`` to ``last - 1`` over the whole schedule, BLOCK of them side by side:
+        at each step one loop over the block takes the step rule (``step.py``) and adds the step
+        to each one's totals; the loop vectorises, a vehicle a lane. ``vehicles`` and ``drivers``
+        are the batch's records packed into blocks (``lanes.pack``), ``a_vehicle`` and
+        ``a_driver`` one record of each, for their types. The trace rows go into ``rows`` (if
+        kept), the totals into ``totals_out``."""
+        has_grade = options[0]
+        start_time_s, start_speed_mps, band_low_mps, band_high_mps = start
+        # each vehicle's state, totals and row in blocks of BLOCK columns, a row a field (a
+        # constant width: LLVM then knows where each field's row lies), the first ones for types
+        state0 = initial_state(take(vehicles, first, a_vehicle), start_speed_mps)
+        row0 = initial_row(take(vehicles, first, a_vehicle), state0, start_time_s, start_speed_mps)
+        totals0 = initial_totals(row0, band_low_mps, band_high_mps)
+        states, sums, step_rows = blank(state0, BLOCK), blank(totals0, BLOCK), blank(row0, BLOCK)
+        grade_frac = np.zeros(BLOCK)
+        for block in range(first, last, BLOCK):
+            width = min(BLOCK, last - block)
+            for j in range(width):
+                one = take(vehicles, block + j, a_vehicle)
+                state = initial_state(one, start_speed_mps)
+                row = initial_row(one, state, start_time_s, start_speed_mps)
+                put(states, j, state)
+                put(sums, j, initial_totals(row, band_low_mps, band_high_mps))
+                if keep:
+                    store(rows, (block + j, 0), row)
+            for k in range(table.shape[0]):
+                schedule = schedule_step(table, k)
+                if forward:
+                    if has_grade:  # the grade where each vehicle is (not vectorised)
+                        for j in range(width):
+                            distance_m = take(states, j, state0).distance_m
+                            grade_frac[j] = grade_along_course(distance_m, course_m, course_grade_frac)
+                    for j in range(width):  # vectorised
+                        one, state = take(vehicles, block + j, a_vehicle), take(states, j, state0)
+                        driver = take(drivers, block + j, a_driver)
+                        pedal = feedforward_pedal_frac(one, driver, schedule) if feedforward else 0.0
+                        after, row = forward_step(one, driver, state, schedule, grade_frac[j], pedal, time_step_s)
+                        put(sums, j, add_step(take(sums, j, totals0), row, state.driving, after.driving, k,
+                                              schedule.band_low_mps, schedule.band_high_mps, one))  # fmt: skip
+                        put(states, j, after)
+                        if keep:
+                            put(step_rows, j, row)
+                else:
+                    for j in range(width):  # vectorised
+                        one, state = take(vehicles, block + j, a_vehicle), take(states, j, state0)
+                        after, row = backward_step(one, state, schedule, time_step_s)
+                        put(sums, j, add_step(take(sums, j, totals0), row, state.driving, after.driving, k,
+                                              schedule.band_low_mps, schedule.band_high_mps, one))  # fmt: skip
+                        put(states, j, after)
+                        if keep:
+                            put(step_rows, j, row)
+                if keep:
+                    for j in range(width):
+                        store(rows, (block + j, k + 1), take(step_rows, j, row0))
+            for j in range(width):
+                store(totals_out, (block + j,), take(sums, j, totals0))
+
+    return drive_blocks
 
 
-@numba.njit(parallel=True, **OPTIONS)
-def drive_each_parallel(
-    forward, body, road, wheels, trans, motor, regen, brakes, battery, aux, driver, table, start_values, course_m,
-    course_grade_frac, options, time_step_s, rows, totals_out,
-):  # fmt: skip
-    """:func:`drive_one` for every vehicle, the vehicles spread over the cores."""
-    for j in numba.prange(body.shape[0]):
-        drive_one(
-            forward, j, body, road, wheels, trans, motor, regen, brakes, battery, aux, driver, table, start_values,
-            course_m, course_grade_frac, options, time_step_s, rows, totals_out,
-        )  # fmt: skip
-
-
-numba.config.CACHE_DIR = _previous_cache_dir
-
-
-def drive_each(*args) -> None:
-    """The kernel for the batch's size (the vehicle count is the records' length)."""
-    kernel = drive_each_parallel if len(args[1]) >= PARALLEL_FROM_VEHICLES else drive_each_serial
-    kernel(*args)
+def drive_each(forward, vehicle, driver, table, start, course_m, course_grade_frac, options, time_step_s, rows,
+               totals_out) -> None:  # fmt: skip
+    """The drive of every vehicle of the records ``vehicle`` and ``driver``: in this thread for a
+    few, else in a thread a core, each with its share of the blocks (the kernel releases the GIL)."""
+    count = totals_out.shape[0]
+    any_feedforward = options[1]
+    keep = rows.shape[1] == table.shape[0] + 1
+    kernel = kernel_for(bool(forward), keep, bool(forward and any_feedforward))
+    inputs = (pack(vehicle), lane(vehicle, 0), pack(driver), lane(driver, 0), table, start, course_m,
+              course_grade_frac, options, time_step_s)  # fmt: skip
+    cores = os.cpu_count() or 1
+    if count < PARALLEL_FROM_VEHICLES or cores == 1:
+        kernel(*inputs, 0, count, rows, totals_out)
+        return
+    share = -(-count // (cores * BLOCK)) * BLOCK  # whole blocks a thread
+    with ThreadPoolExecutor(max_workers=cores) as pool:
+        runs = [pool.submit(kernel, *inputs, first, min(first + share, count), rows, totals_out)
+                for first in range(0, count, share)]  # fmt: skip
+        for run in runs:
+            run.result()

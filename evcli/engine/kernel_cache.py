@@ -14,7 +14,7 @@ from pathlib import Path
 
 # every source the kernel compiles, relative to the package
 MODEL_SOURCES = ("physics", "control", "engine/step.py", "engine/totals.py", "engine/drive.py", "engine/records.py",
-                 "engine/kernel.py", "units.py")  # fmt: skip
+                 "engine/lanes.py", "engine/kernel.py", "units.py")  # fmt: skip
 
 
 @functools.cache  # read once a process: the note before compiling and the kernel's import both ask

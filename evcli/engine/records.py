@@ -1,35 +1,104 @@
 """The shapes that travel through a run: a vehicle's component records, the driver's, the state
 carried from step to step, the schedule of one step, and the trace row a step produces.
 
-A component record is a numpy structured array with one entry per vehicle (built by
-``engine.assembly``, the one place spec units become SI). The compiled executor indexes it per
-vehicle (numba then sees one vehicle's scalars); the numpy executor hands every field over as one
-contiguous array (:func:`as_columns`). The physics reads fields by name either way, so the same
-source serves both.
+Each is a NamedTuple. A component record built by ``engine.assembly`` (the one place spec units
+become SI) holds a column per field, one value per vehicle: the numpy executor hands it to the
+physics as it is, and the compiled executor takes one vehicle's entry of every column
+(``engine.lanes``), so numba sees that vehicle's scalars in the same record. The physics reads
+fields by name either way, so the same source serves both.
 """
 
 from __future__ import annotations
 
-from types import SimpleNamespace
 from typing import NamedTuple
 
-import numpy as np
-
 from evcli.physics.powertrain import Flows
+
+# --- the component records: one field per parameter the physics reads, SI units; each field
+# holds one value per vehicle ((N,) arrays from assembly), or one vehicle's scalars in a compiled
+# loop (``lanes.lane``). A kind of a component has a record of its own.
+
+
+class Body(NamedTuple):
+    mass_kg: float
+    equivalent_mass_kg: float  # with the rotating parts, paper eq. (21)
+
+
+class PhysicalRoadLoad(NamedTuple):  # road_load kind "physical"
+    drag_coefficient: float
+    frontal_area_m2: float
+    rolling_resistance_coefficient: float
+    air_density_kg_m3: float
+
+
+class Wheels(NamedTuple):
+    radius_m: float
+
+
+class FixedRatioTransmission(NamedTuple):  # transmission kind "fixed_ratio"
+    gear_ratio: float
+    efficiency: float  # [-]
+
+
+class LossConstantsMotor(NamedTuple):  # motor kind "loss_constants", paper eqs. (6)-(10)
+    max_torque_nm: float
+    max_power_w: float
+    copper_loss_coeff: float  # k_c [W/(N m)^2]
+    iron_loss_coeff: float  # k_i [W/(rad/s)]
+    windage_loss_coeff: float  # k_w [W/(rad/s)^3]
+    constant_loss_w: float
+    inverter_efficiency: float  # [-]
+
+
+class Regen(NamedTuple):
+    fade_zero_speed_mps: float
+    fade_full_speed_mps: float
+
+
+class Brakes(NamedTuple):
+    max_force_n: float
+
+
+class InternalResistanceBattery(NamedTuple):  # battery kind "internal_resistance", eqs. (15)-(17)
+    capacity_ah: float
+    open_circuit_voltage_v: float
+    internal_resistance_ohm: float
+    max_discharge_power_w: float  # eq. (15)
+    max_charge_power_w: float
+    initial_soc_frac: float
+    soc_min_frac: float
+    soc_max_frac: float
+
+
+class Auxiliaries(NamedTuple):
+    power_w: float
+
+
+class PidDriver(NamedTuple):  # driver kind "pid", paper eq. (1)
+    kp_per_mps: float
+    ki_per_m: float
+    kd_s_per_m: float
+    feedforward: float  # 1.0: add the schedule's own demand as a pedal; 0.0: PID alone
 
 
 class Vehicle(NamedTuple):
     """One record per component (spec section) the physics reads."""
 
-    body: object  # mass_kg, equivalent_mass_kg
-    road_load: object  # drag_coefficient, frontal_area_m2, rolling_resistance_coefficient, air_density_kg_m3
-    wheels: object  # radius_m
-    transmission: object  # gear_ratio, efficiency
-    motor: object  # max_torque_nm, max_power_w, copper/iron/windage_loss_coeff, constant_loss_w, inverter_efficiency
-    regen: object  # fade_zero_speed_mps, fade_full_speed_mps
-    brakes: object  # max_force_n
-    battery: object  # capacity_ah, open_circuit_voltage_v, internal_resistance_ohm, max_discharge/charge_power_w, SOCs
-    auxiliaries: object  # power_w
+    body: Body
+    road_load: PhysicalRoadLoad
+    wheels: Wheels
+    transmission: FixedRatioTransmission
+    motor: LossConstantsMotor
+    regen: Regen
+    brakes: Brakes
+    battery: InternalResistanceBattery
+    auxiliaries: Auxiliaries
+
+
+def vehicle_count(records: tuple) -> int:
+    """N, the vehicles of a record (or of a Vehicle of records) of (N,) columns."""
+    first = records[0]
+    return vehicle_count(first) if isinstance(first, tuple) else len(first)
 
 
 class State(NamedTuple):
@@ -98,18 +167,3 @@ class Row(NamedTuple):
 
 TRACE_COLUMNS = list(Row._fields)
 assert set(Flows._fields) <= set(TRACE_COLUMNS)
-
-
-def record(**fields) -> np.ndarray:
-    """A structured array of N entries from named (N,) columns (every field float64)."""
-    columns = {name: np.asarray(values, dtype=float) for name, values in fields.items()}
-    count = len(next(iter(columns.values())))
-    out = np.empty(count, dtype=[(name, np.float64) for name in columns])
-    for name, values in columns.items():
-        out[name] = values
-    return out
-
-
-def as_columns(records: np.ndarray) -> SimpleNamespace:
-    """A record array's fields as contiguous (N,) arrays, read by attribute (the numpy executor)."""
-    return SimpleNamespace(**{name: np.ascontiguousarray(records[name]) for name in records.dtype.names})

@@ -8,7 +8,7 @@ import numpy as np
 
 from evcli.cycles import CycleGrid, DriveCycle
 from evcli.engine.executors import EXECUTORS, run, schedule_of
-from evcli.engine.records import TRACE_COLUMNS, Vehicle
+from evcli.engine.records import TRACE_COLUMNS, Vehicle, vehicle_count
 from evcli.engine.summary import summary_from_totals
 from evcli.engine.totals import TOTALS
 from evcli.engine.trace import Trace
@@ -59,17 +59,18 @@ def cycle_grid(method: str, cycle: DriveCycle, time_step_s: float) -> CycleGrid:
 def simulate(
     method: str,
     vehicle: Vehicle,
-    driver: np.ndarray,
+    driver: tuple,
     grid: CycleGrid,
     keep_traces: bool = True,
     executor: str = DEFAULT_EXECUTOR,
 ) -> BatchResult:
     """Simulate N vehicles (their component and driver records) with ``method``."""
     if keep_traces:
-        trace_bytes = len(vehicle.body) * (grid.steps + 1) * len(TRACE_COLUMNS) * 8
+        trace_bytes = vehicle_count(vehicle) * (grid.steps + 1) * len(TRACE_COLUMNS) * 8
         if trace_bytes > MAX_TRACE_BYTES:
             raise SimulationError(
-                f"{grid.cycle.name}: the traces of {len(vehicle.body)} vehicle(s) over {grid.steps:,} steps would take "
+                f"{grid.cycle.name}: the traces of {vehicle_count(vehicle)} vehicle(s) over {grid.steps:,} steps "
+                "would take "
                 f"{trace_bytes / 2**30:.1f} GiB; evsim holds at most {MAX_TRACE_BYTES / 2**30:g} GiB "
                 "(raise simulation.time_step_s, shorten the cycle, or sweep without --traces)"
             )

@@ -65,16 +65,30 @@ def schedule_request_n(vehicle, schedule):
 
 
 @jitable(inline="always")
-def feedforward_pedal_frac(vehicle, schedule):
-    """Request: the pedal that the schedule's own demand needs over a step (the backward
-    request as a pedal)  [-]."""
+def feedforward_pedal_frac(vehicle, driver, schedule):
+    """Request: the driver's feed-forward, the pedal that the schedule's own demand needs over a
+    step (the backward request as a pedal), for a driver that uses it (0 for one that does not)
+    [-]. The caller works it out only when some driver of the run uses feed-forward, and passes
+    0 otherwise: a run without it then compiles without it."""
     _, _, _, request_n = schedule_request_n(vehicle, schedule)
     t = vehicle.transmission
     wanted_nm = transmission.motor_torque_from_wheel_force_nm(
         request_n, t.gear_ratio, vehicle.wheels.radius_m, t.efficiency
     )
     limit_nm = powertrain.traction_torque_limit_nm(vehicle, schedule.mean_speed_mps)
-    return powertrain.equivalent_pedal_frac(vehicle, request_n, wanted_nm, limit_nm)
+    return powertrain.equivalent_pedal_frac(vehicle, request_n, wanted_nm, limit_nm) * driver.feedforward
+
+
+@jitable
+def grade_along_course(distance_m, course_m, course_grade_frac):
+    """The grade at a distance along the schedule's course: linear between its samples, held
+    beyond its ends  [-]. (``np.interp``'s rule; written out, it compiles in a fraction of the
+    time numba's general ``np.interp`` takes.)"""
+    last = len(course_m) - 2
+    i = np.minimum(np.maximum(np.searchsorted(course_m, distance_m, side="right") - 1, 0), last)
+    start_m, end_m = course_m[i], course_m[i + 1]
+    share = np.minimum(np.maximum((distance_m - start_m) / np.maximum(end_m - start_m, 1e-300), 0.0), 1.0)
+    return course_grade_frac[i] + share * (course_grade_frac[i + 1] - course_grade_frac[i])
 
 
 @jitable
@@ -195,17 +209,17 @@ def backward_step(vehicle, state, schedule: ScheduleStep, time_step_s):
 
 
 @jitable(inline="always")
-def forward_step(vehicle, driver, state, schedule: ScheduleStep, grade_frac, any_feedforward, time_step_s):
+def forward_step(vehicle, driver, state, schedule: ScheduleStep, grade_frac, feedforward, time_step_s):
     """Forward (closed loop): the driver works the pedal, the powertrain answers within its
     limits and the speed follows from the net force. Returns (state after the step, its row).
 
-    ``grade_frac`` is the grade where the vehicle is (not where the schedule is);
-    ``any_feedforward`` whether some driver of the run uses feed-forward.
+    ``grade_frac`` is the grade where the vehicle is (not where the schedule is: see
+    :func:`grade_along_course`); ``feedforward`` the driver's feed-forward pedal
+    (:func:`feedforward_pedal_frac`, or 0).
     """
     v = state.speed_mps
     half_dt_s = 0.5 * time_step_s
-    # request: the driver's pedal on the speed error (eq. 1), with feed-forward if configured
-    feedforward = feedforward_pedal_frac(vehicle, schedule) * driver.feedforward if any_feedforward else 0.0
+    # request: the driver's pedal on the speed error (eq. 1), with its feed-forward
     error_mps = schedule.start_speed_mps - v
     pedal, integral_m = pid_pedal(
         driver, error_mps, state.pid_integral_m, state.pid_previous_error_mps, feedforward, time_step_s

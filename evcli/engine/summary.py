@@ -41,7 +41,7 @@ def summary_from_totals(t: dict[str, np.ndarray], vehicle: Vehicle, grid: CycleG
         return units.j_to_kwh(t[name] * dt_s)
 
     distance_km = t["distance_m"] / units.M_PER_KM
-    capacity_kwh = b["capacity_ah"] * b["open_circuit_voltage_v"] / units.W_PER_KW
+    capacity_kwh = b.capacity_ah * b.open_circuit_voltage_v / units.W_PER_KW
     net_kwh = (t["initial_soc_pct"] - t["final_soc_pct"]) / units.PCT_PER_FRAC * capacity_kwh
     out = {
         "distance_km": distance_km,
@@ -69,7 +69,7 @@ def summary_from_totals(t: dict[str, np.ndarray], vehicle: Vehicle, grid: CycleG
         per_km = np.where(distance_km > 0, net_kwh / distance_km, np.nan)
     out["consumption_kwh_per_100km"] = per_km * 100.0
     out["consumption_wh_per_mi"] = per_km * units.W_PER_KW * units.M_PER_MI / units.M_PER_KM
-    usable_kwh = (b["soc_max_frac"] - b["soc_min_frac"]) * capacity_kwh
+    usable_kwh = (b.soc_max_frac - b.soc_min_frac) * capacity_kwh
     with np.errstate(divide="ignore", invalid="ignore"):
         projected_km = np.where(per_km > 0, usable_kwh / per_km, np.nan)
     # the range: the distance at the floor where the drive reached it, else the usable window
@@ -94,9 +94,7 @@ def _mechanics(t: dict, vehicle: Vehicle, wheel_kwh: np.ndarray) -> dict[str, np
     """Where the wheel energy went: road-load work and the change of kinetic energy  [kWh]."""
     out = {name.replace("_j", "_kwh"): units.j_to_kwh(t[name]) for name in WORK_SUMS[:3]}
     speed_start, speed_end = t["initial_speed_mps"], t["final_speed_mps"]
-    out["kinetic_change_kwh"] = units.j_to_kwh(
-        0.5 * vehicle.body["equivalent_mass_kg"] * (speed_end**2 - speed_start**2)
-    )
+    out["kinetic_change_kwh"] = units.j_to_kwh(0.5 * vehicle.body.equivalent_mass_kg * (speed_end**2 - speed_start**2))
     out["shortfall_energy_kwh"] = units.j_to_kwh(t["shortfall_work_j"])
     out["mechanical_residual_kwh"] = (
         wheel_kwh

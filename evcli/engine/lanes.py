@@ -1,0 +1,126 @@
+"""Records of N vehicles and one vehicle's entry of them, for the compiled executor's SIMD lanes.
+
+A record of columns (a NamedTuple whose fields are (N,) arrays, or records of columns in turn,
+as ``Vehicle``) holds N vehicles. The compiled executor packs one into a 2-D block, a row a field
+(:func:`pack`), and what a block of vehicles carries from step to step (state, totals, rows) lives
+in such blocks too. :func:`take` reads vehicle j's record of scalars from a block, the type of a
+given record (nested records included), which is what the physics reads in a compiled loop;
+:func:`put` writes one back. The entries of neighbouring vehicles lie side by side in memory,
+and one array is one address for LLVM to check against the others, so it turns a loop over the
+vehicles into vector instructions, a vehicle a lane.
+
+:func:`take`, :func:`put` and :func:`store` are numba intrinsics that load and store the record's
+fields where they lie, so that the compiled code is ``Record(block[0, j], block[1, j], ...)``
+with nothing looked up at run time.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import types
+from numba.core import cgutils
+from numba.extending import intrinsic
+
+from evcli.physics import jitable
+
+
+def _leaves(record) -> list:
+    return [leaf for field in record for leaf in (_leaves(field) if isinstance(field, tuple) else [field])]
+
+
+def pack(records) -> np.ndarray:
+    """A record of (N,) columns (nested records included) as one (fields, N) block."""
+    return np.ascontiguousarray(np.stack([np.asarray(leaf, dtype=float) for leaf in _leaves(records)]))
+
+
+def lane(records, j):
+    """Vehicle ``j``'s entry of every column of a record of columns: the same record of scalars."""
+    return type(records)(*(lane(f, j) if isinstance(f, tuple) else float(f[j]) for f in records))
+
+
+@jitable
+def blank(values, size: int) -> np.ndarray:
+    """A block of ``size`` columns for records like ``values``."""
+    return np.empty((len(values), size))
+
+
+def _is_record(numba_type) -> bool:
+    return isinstance(numba_type, types.BaseNamedTuple)
+
+
+def _element_pointer(context, builder, array_type, array_value, indices):
+    """The address of ``array[indices]`` (constant or value indices), no bounds check."""
+    array = context.make_array(array_type)(context, builder, array_value)
+    indices = [context.get_constant(types.intp, i) if isinstance(i, int) else i for i in indices]
+    return cgutils.get_item_pointer(context, builder, array_type, array, indices)
+
+
+def _is_block(array_type, ndim: int) -> bool:
+    return isinstance(array_type, types.Array) and array_type.ndim == ndim and array_type.dtype == types.float64
+
+
+# The three below are numba intrinsics, for compiled code only: they read and write the array's
+# memory directly, so that the loop over a block holds no call (not even one that counts
+# references to the block), which would stop LLVM from vectorising it.
+
+
+@intrinsic
+def take(typingctx, block, j, like):
+    """Column ``j`` of a block as a record of the type of ``like`` (nested records included):
+    the inverse of :func:`pack` for one vehicle."""
+    if not (_is_block(block, 2) and _is_record(like) and isinstance(j, types.Integer)):
+        return None
+
+    def codegen(context, builder, signature, args):
+        block_value, j_value, _ = args
+        rows = iter(range(len(_leaf_types(like))))
+
+        def build(record_type):
+            fields = [
+                build(field)
+                if _is_record(field)
+                else builder.load(_element_pointer(context, builder, block, block_value, [next(rows), j_value]))
+                for field in record_type
+            ]
+            return context.make_tuple(builder, record_type, fields)
+
+        return build(like)
+
+    return like(block, j, like), codegen
+
+
+@intrinsic
+def put(typingctx, block, j, values):
+    """Write the record of scalars ``values`` into column ``j`` of a block."""
+    if not (_is_block(block, 2) and _is_record(values) and isinstance(j, types.Integer)):
+        return None
+
+    def codegen(context, builder, signature, args):
+        block_value, j_value, values_value = args
+        for i in range(len(values)):
+            pointer = _element_pointer(context, builder, block, block_value, [i, j_value])
+            builder.store(builder.extract_value(values_value, i), pointer)
+        return context.get_dummy_value()
+
+    return types.none(block, j, values), codegen
+
+
+@intrinsic
+def store(typingctx, array, index, values):
+    """Write a record of scalars into ``array[index]``, a field an entry, in field order."""
+    if not (isinstance(array, types.Array) and _is_record(values) and isinstance(index, types.UniTuple)):
+        return None
+
+    def codegen(context, builder, signature, args):
+        array_value, index_value, values_value = args
+        prefix = [builder.extract_value(index_value, i) for i in range(len(index))]
+        for i in range(len(values)):
+            pointer = _element_pointer(context, builder, array, array_value, [*prefix, i])
+            builder.store(builder.extract_value(values_value, i), pointer)
+        return context.get_dummy_value()
+
+    return types.none(array, index, values), codegen
+
+
+def _leaf_types(record_type) -> list:
+    return [leaf for field in record_type for leaf in (_leaf_types(field) if _is_record(field) else [field])]
