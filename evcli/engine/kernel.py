@@ -51,7 +51,7 @@ def _import_numba_arrays_without_blas_probe() -> None:
 _import_numba_arrays_without_blas_probe()
 
 PARALLEL_FROM_VEHICLES = 64  # fewer vehicles run in one thread (a thread's start is not worth it)
-BLOCK = 16  # vehicles driven side by side, a SIMD lane each (four to an AVX2 instruction)
+BLOCK = 32  # vehicles driven side by side, a SIMD lane each (four to an AVX2 instruction; 16: 8 % slower forward)
 
 OPTIONS = {"cache": True, "error_model": "numpy", "nogil": True}
 
