@@ -106,14 +106,15 @@ def whole_processes(label: str, tree: Path, runs: int, forward_count: int, backw
 
 
 def first_runs(tree: Path, tmp: str) -> None:
-    """`evsim run` and a first sweep with an empty kernel cache (as after an install)."""
-    env = {**os.environ, "EVSIM_CACHE_DIR": f"{tmp}/fresh-cache"}
+    """`evsim run`, and a sweep of both methods, each with an empty kernel cache (as after an
+    install): each compiles the kernels it needs (one per method; a run's keep traces)."""
     out = ["--out", f"{tmp}/first", "--force", "--quiet", "--no-plots"]
-    run_s, _ = measured(tree, ["run", "configs/focus.yaml", "--cycle", "udds", *out], env)
+    run = ["run", "configs/focus.yaml", "--cycle", "udds", *out]
+    run_s, _ = measured(tree, run, {**os.environ, "EVSIM_CACHE_DIR": f"{tmp}/fresh-cache-run"})
     sweep = ["sweep", "configs/focus.yaml", "--cycle", "udds", "--vary", "body.mass_kg=1500:1900:100", *out]
-    sweep_s, _ = measured(tree, sweep, env)
-    print(f"first evsim run after an install (compiles the one-thread kernel): {run_s:6.2f} s")
-    print(f"first sweep after it (compiles the parallel kernel):               {sweep_s:6.2f} s")
+    sweep_s, _ = measured(tree, sweep, {**os.environ, "EVSIM_CACHE_DIR": f"{tmp}/fresh-cache-sweep"})
+    print(f"first evsim run after an install (compiles its kernels):           {run_s:6.2f} s")
+    print(f"first sweep of both methods after an install (compiles its kernels): {sweep_s:6.2f} s")
 
 
 def engine_calls(label: str, tree: Path, repeats: int) -> None:
