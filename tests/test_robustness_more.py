@@ -276,3 +276,15 @@ def test_an_alias_chain_in_a_sweep_file_is_one_line_not_a_hang(tmp_path):
                           capture_output=True, text=True, timeout=60)  # fmt: skip
     assert done.returncode == 2 and "aliases expand to more than 100,000 values" in done.stderr
     assert done.stderr.count("\n") == 1 and not (tmp_path / "o").exists()
+
+
+def test_control_characters_in_a_file_name_are_escaped_in_the_report(tmp_path):
+    """A cycle CSV whose name holds ESC and a newline: the report shows them as escapes, so that
+    neither a terminal nor the markdown acts on them."""
+    cycle = tmp_path / "trip\x1b[31m\nX.csv"
+    cycle.write_text("time_s,speed_kmh\n0,0\n10,30\n20,0\n")
+    out = tmp_path / "out"
+    assert invoke("run", FOCUS_YAML, "--cycle", cycle, "--out", out).exit_code == 0
+    report = (out / "report.md").read_text()
+    assert "\x1b" not in report and "trip\\x1b[31m\\nX" in report
+    assert report.splitlines()[0].startswith("# evsim energy report: Ford Focus Electric 2013 on trip\\x1b")
