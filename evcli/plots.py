@@ -23,14 +23,17 @@ MAX_SWEEP_POINTS = 5000  # dots per sweep figure
 SIZE_IN = (9.0, 4.2)
 DPI = 110
 COLORS = {"backward": "#1f77b4", "forward": "#d62728", "target": "#444444"}
+# backward dashed over forward solid: where the two agree, both stay visible
+STYLES = {"backward": {"linestyle": (0, (4, 2)), "linewidth": 1.0}, "forward": {"linestyle": "-", "linewidth": 0.8}}
+LEGEND = {"loc": "upper left", "bbox_to_anchor": (1.005, 1.0), "fontsize": 8, "borderaxespad": 0.0}  # beside the data
 RUN_FIGURES = {
-    "speed.png": "Target and actual speed with the EPA tolerance band",
+    "speed.png": "Target and actual speed with the EPA tolerance band, and the speed error",
     "pedals.png": "Accelerator and brake pedal",
     "soc.png": "State of charge",
     "voltage.png": "Battery terminal voltage",
     "current.png": "Battery current",
-    "speed_power.png": "Speed and battery power",
-    "energy.png": "Where the energy went",
+    "speed_power.png": "Speed and battery power (and the grade, on a cycle that has one)",
+    "energy.png": "Where the battery's net energy went",
     "motor_map.png": "Motor operating points over the torque-speed envelope",
 }
 
@@ -85,7 +88,8 @@ def _new_figure(rows: int, height: float) -> tuple:
 
     fig = Figure(figsize=(SIZE_IN[0], height))
     # fixed margins: a layout engine would cost more than the drawing
-    fig.subplots_adjust(left=0.09, right=0.98, top=1 - 0.45 / height, bottom=0.5 / height + 0.03, hspace=0.12)
+    # the right margin holds the legends, outside the data
+    fig.subplots_adjust(left=0.08, right=0.78, top=1 - 0.45 / height, bottom=0.5 / height + 0.03, hspace=0.12)
     axes = fig.subplots(rows, 1, sharex=True, squeeze=False)[:, 0].tolist()
     for ax in axes:
         ax.grid(True, alpha=0.3)
@@ -135,8 +139,10 @@ def run_figure_jobs(outcome) -> dict[str, tuple]:
         "battery_power_w",
         "motor_speed_rad_s",
         "motor_torque_nm",
+        "grade_pct",
     ]
-    traces = {m: {k: outcome.trace(m)[k] for k in needed} for m in outcome.results}
+    methods = sorted(outcome.results, key=lambda m: m != "forward")  # forward first, backward drawn over it
+    traces = {m: {k: outcome.trace(m)[k] for k in needed} for m in methods}
     label = plain_text(f"{outcome.spec.name} on {outcome.cycle.name}")
     invalid = [m for m in outcome.results if not outcome.method_valid(m)]
     if invalid:  # a figure of an invalid result says so in its title
@@ -159,14 +165,14 @@ def run_figure_jobs(outcome) -> dict[str, tuple]:
             "current [A] (+ discharge)",
             f"Battery current: {label}",
         ),
-        "speed_power.png": (_speed_power, traces, label),
+        "speed_power.png": (_speed_power, traces, bool(outcome.cycle.has_grade), label),
         "energy.png": (_energy, summaries, label),
         "motor_map.png": (_motor_map, motor, traces, label),
     }
 
 
 def _speed(trace, method: str, band, label: str) -> bytes:
-    fig, (ax,) = _figure(f"Speed: {label}")
+    fig, (top, bottom) = _figure(f"Speed: {label}", rows=2, height_in=5.2)
     lower, upper = band
     t, lo, hi, target, speed = _thin(
         trace["time_s"],
@@ -175,12 +181,19 @@ def _speed(trace, method: str, band, label: str) -> bytes:
         trace["target_speed_mps"] * units.KMH_PER_MPS,
         trace["speed_mps"] * units.KMH_PER_MPS,
     )
-    ax.fill_between(t, lo, hi, color="#2ca02c", alpha=0.2, linewidth=0, label="EPA band (2 mph, +/-1 s)")
-    ax.plot(t, target, color=COLORS["target"], linewidth=1.0, label="target (cycle)")
-    ax.plot(t, speed, color=COLORS[method], linewidth=0.8, linestyle="--", label=f"actual ({method})")
-    ax.set_xlabel("time [s]")
-    ax.set_ylabel("speed [km/h]")
-    ax.legend(loc="upper right", fontsize=8)
+    band_label = "EPA band (2 mph, +/-1 s)"
+    top.fill_between(t, lo, hi, color="#2ca02c", alpha=0.2, linewidth=0, label=band_label)
+    top.plot(t, target, color=COLORS["target"], linewidth=1.0, label="target (cycle)")
+    top.plot(t, speed, color=COLORS[method], **STYLES["backward"], label=f"actual ({method})")
+    top.set_ylabel("speed [km/h]")
+    top.legend(**LEGEND)
+    # the error against the band: inside the green, the drive is within the EPA tolerance
+    bottom.fill_between(t, lo - target, hi - target, color="#2ca02c", alpha=0.2, linewidth=0, label=band_label)
+    bottom.plot(t, speed - target, color=COLORS[method], linewidth=0.8, label=f"actual - target ({method})")
+    bottom.axhline(0.0, color="black", linewidth=0.5)
+    bottom.set_ylabel("speed error [km/h]")
+    bottom.set_xlabel("time [s]")
+    bottom.legend(**LEGEND)
     return _png(fig)
 
 
@@ -192,10 +205,10 @@ def _pedals(traces, label: str) -> bytes:
         for method, trace in traces.items():
             t, y = _thin(trace["time_s"], trace[column] * units.PCT_PER_FRAC)
             kind = "driver" if method == "forward" else "equivalent demand"
-            ax.plot(t, y, color=COLORS[method], linewidth=0.7, label=f"{method} ({kind})")
+            ax.plot(t, y, color=COLORS[method], **STYLES[method], label=f"{method}\n({kind})")
         ax.set_ylabel(f"{name} [%]")
         ax.set_ylim(-3, 103)
-        ax.legend(loc="upper right", fontsize=8)
+        ax.legend(**LEGEND)
     axes[-1].set_xlabel("time [s]")
     return _png(fig)
 
@@ -204,54 +217,77 @@ def _lines(traces, column: str, scale: float, ylabel: str, title: str) -> bytes:
     fig, (ax,) = _figure(title)
     for method, trace in traces.items():
         t, y = _thin(trace["time_s"], trace[column] * scale)
-        ax.plot(t, y, color=COLORS[method], linewidth=0.8, label=method)
+        ax.plot(t, y, color=COLORS[method], **STYLES[method], label=method)
     ax.set_xlabel("time [s]")
     ax.set_ylabel(ylabel)
-    ax.legend(loc="best", fontsize=8)
+    ax.legend(**LEGEND)
     return _png(fig)
 
 
-def _speed_power(traces, label: str) -> bytes:
-    fig, (top, bottom) = _figure(f"Speed and battery power: {label}", rows=2, height_in=5.2)
+def _speed_power(traces, has_grade: bool, label: str) -> bytes:
+    rows = 3 if has_grade else 2
+    fig, axes = _figure(f"Speed and battery power: {label}", rows=rows, height_in=2.6 * rows)
+    top, power = axes[0], axes[1]
     for method, trace in traces.items():
         t, v, p = _thin(
             trace["time_s"], trace["speed_mps"] * units.KMH_PER_MPS, trace["battery_power_w"] / units.W_PER_KW
         )
-        top.plot(t, v, color=COLORS[method], linewidth=0.8, label=method)
-        bottom.plot(t, p, color=COLORS[method], linewidth=0.7, label=method)
+        top.plot(t, v, color=COLORS[method], **STYLES[method], label=method)
+        power.plot(t, p, color=COLORS[method], **STYLES[method], label=method)
     top.set_ylabel("speed [km/h]")
-    bottom.set_ylabel("battery power [kW] (+ discharge)")
-    bottom.axhline(0.0, color="black", linewidth=0.5)
-    bottom.set_xlabel("time [s]")
-    top.legend(loc="upper right", fontsize=8)
-    bottom.legend(loc="upper right", fontsize=8)
+    power.set_ylabel("battery power [kW]\n(+ discharge)")
+    power.axhline(0.0, color="black", linewidth=0.5)
+    if has_grade:  # the grade each vehicle met where it was (the two differ where forward fell behind)
+        grade = axes[2]
+        for method, trace in traces.items():
+            t, g = _thin(trace["time_s"], trace["grade_pct"])
+            grade.plot(t, g, color=COLORS[method], **STYLES[method], label=method)
+        grade.axhline(0.0, color="black", linewidth=0.5)
+        grade.set_ylabel("grade [%]")
+        grade.legend(**LEGEND)
+    axes[-1].set_xlabel("time [s]")
+    top.legend(**LEGEND)
+    power.legend(**LEGEND)
     return _png(fig)
 
 
-ENERGY_BARS = [
-    ("wheel_traction_energy_kwh", "traction at wheels"),
+# the energy ledger of the summary (engine.summary), from the wheels to the battery: the parts
+# add up to the battery's net energy (from its SOC drop), less the ledger's residual
+ENERGY_PARTS = [
+    ("wheel_energy_kwh", "at the wheels (net)"),
+    ("friction_brake_kwh", "friction brakes"),
+    ("transmission_loss_kwh", "transmission loss"),
     ("motor_loss_kwh", "motor loss"),
     ("inverter_loss_kwh", "inverter loss"),
-    ("transmission_loss_kwh", "transmission loss"),
     ("battery_loss_kwh", "battery loss"),
-    ("friction_brake_kwh", "friction brakes"),
     ("aux_energy_kwh", "auxiliaries"),
-    ("regen_energy_kwh", "regenerated"),
 ]
 
 
 def _energy(summaries: dict, label: str) -> bytes:
-    fig, (ax,) = _figure(f"Where the energy went: {label}", reuse=False)
+    """A waterfall per method: each part of the ledger stacked on the ones before it, ending in the
+    battery's net energy; the ledger's residual beside the legend."""
+    fig, (ax,) = _figure(f"Where the battery's net energy went: {label}", reuse=False)
     methods = list(summaries)
-    x = np.arange(len(ENERGY_BARS))
+    names = [name for _, name in ENERGY_PARTS] + ["battery net (SOC drop)"]
+    x = np.arange(len(names))
     width = 0.8 / len(methods)
     for i, method in enumerate(methods):
-        values = [summaries[method][key] for key, _ in ENERGY_BARS]
-        bars = ax.bar(x + (i - (len(methods) - 1) / 2) * width, values, width, color=COLORS[method], label=method)
-        ax.bar_label(bars, fmt="%.3f", fontsize=7, padding=1)
-    ax.set_xticks(x, [name for _, name in ENERGY_BARS], fontsize=8)
+        s = summaries[method]
+        offset = (i - (len(methods) - 1) / 2) * width
+        parts = [float(s[key]) for key, _ in ENERGY_PARTS]
+        bottoms = np.concatenate(([0.0], np.cumsum(parts)[:-1]))
+        bars = ax.bar(x[:-1] + offset, parts, width, bottom=bottoms, color=COLORS[method], alpha=0.75)
+        ax.bar_label(bars, labels=[f"{p:.3f}" for p in parts], fontsize=6, padding=1)
+        net = float(s["net_battery_energy_kwh"])
+        total = ax.bar(x[-1] + offset, net, width, color=COLORS[method], label=method)
+        ax.bar_label(total, labels=[f"{net:.3f}"], fontsize=6, padding=1)
+    residuals = "\n".join(f"{m}: {float(summaries[m]['ledger_residual_kwh']):+.1e}" for m in methods)
+    ax.text(1.005, 0.70, f"ledger residual [kWh]\n{residuals}", transform=ax.transAxes, fontsize=7, va="top")
+    ax.axhline(0.0, color="black", linewidth=0.5)
+    ax.set_xticks(x, names, fontsize=7, rotation=20, ha="right")
     ax.set_ylabel("energy [kWh]")
-    ax.legend(loc="upper right", fontsize=8)
+    ax.legend(**LEGEND)
     return _png(fig)
 
 
@@ -262,7 +298,7 @@ def _motor_map(motor: tuple[float, float], traces, label: str) -> bytes:
     rpm = np.linspace(0.0, max(top_rpm, 1.0), 400)
     w = rpm / units.RPM_PER_RAD_S
     limit = np.minimum(max_torque_nm, max_power_kw * units.W_PER_KW / np.maximum(w, 1e-6))
-    ax.plot(rpm, limit, color="black", linewidth=1.2, label="torque limit min(T_max, P_max / w)")
+    ax.plot(rpm, limit, color="black", linewidth=1.2, label="motoring limit\nmin(T_max, P_max / w)")
     ax.plot(rpm, -limit, color="black", linewidth=1.2, linestyle="--", label="regenerating limit")
     for method, trace in traces.items():
         moving = trace["motor_speed_rad_s"] > 0
@@ -271,7 +307,7 @@ def _motor_map(motor: tuple[float, float], traces, label: str) -> bytes:
     ax.axhline(0.0, color="grey", linewidth=0.5)
     ax.set_xlabel("motor speed [rpm]")
     ax.set_ylabel("motor torque [N m]")
-    ax.legend(loc="upper right", fontsize=8, markerscale=3)
+    ax.legend(**LEGEND, markerscale=3)
     return _png(fig)
 
 
@@ -312,11 +348,28 @@ def batch_figure(documents: list[dict]) -> bytes:
     ax.set_xticks(x, cycles)
     ax.set_xlabel("cycle")
     ax.set_ylabel("consumption [kWh/100 km]")
-    ax.legend(loc="upper left", fontsize=7, ncol=2)
+    fig.subplots_adjust(right=0.66)  # vehicle names are long: a wider margin for the legend
+    ax.legend(**{**LEGEND, "fontsize": 7})
     return _png(fig)
 
 
 SWEEP_METRICS = ("consumption_kwh_per_100km", "range_km")
+
+# a spec field's unit from the end of its name (longest first); a compound unit (``_w_per_nm2``)
+# is left in the name
+UNIT_SUFFIXES = (("_kg_m3", "kg/m^3"), ("_kg_m2", "kg m^2"), ("_mps2", "m/s^2"), ("_kwh", "kWh"), ("_kmh", "km/h"),
+                 ("_pct", "%"), ("_ohm", "ohm"), ("_kw", "kW"), ("_nm", "N m"), ("_m2", "m^2"), ("_kg", "kg"),
+                 ("_v", "V"), ("_w", "W"), ("_s", "s"), ("_m", "m"))  # fmt: skip
+
+
+def axis_label(path: str) -> str:
+    """An axis label from a dotted spec path: ``body.mass_kg`` -> ``body: mass [kg]``."""
+    section, _, name = path.rpartition(".")
+    simple = "_per_" not in name
+    match = next(((suffix, unit) for suffix, unit in UNIT_SUFFIXES if simple and name.endswith(suffix)), None)
+    words, unit = (name[: -len(match[0])], match[1]) if match else (name, None)
+    text = words.replace("_", " ") + (f" [{unit}]" if unit else "")
+    return f"{section.replace('_', ' ')}: {text}" if section else text
 
 
 def sweep_figures(
@@ -349,7 +402,8 @@ def _sweep_pngs(table: dict[str, np.ndarray], results: dict, note: str) -> list[
     """The sweep figures of the variants drawn, in ``table``'s order."""
     pngs = []
     for path, values in table.items():
-        fig, (top, bottom) = _figure(f"Consumption and range against {path}{note}", rows=2, height_in=5.2)
+        quantity = axis_label(path)
+        fig, (top, bottom) = _figure(f"Consumption and range against {quantity}{note}", rows=2, height_in=5.2)
         for method, r in results.items():
             ok = r["valid"] == 1.0 if "valid" in r else np.ones(len(values), dtype=bool)
             for ax, key in zip((top, bottom), SWEEP_METRICS, strict=True):
@@ -359,8 +413,8 @@ def _sweep_pngs(table: dict[str, np.ndarray], results: dict, note: str) -> list[
                             label=f"{method}: not a valid result")  # fmt: skip
         top.set_ylabel("consumption [kWh/100 km]")
         bottom.set_ylabel("range [km]")
-        bottom.set_xlabel(path)
-        top.legend(loc="best", fontsize=8)
-        bottom.legend(loc="best", fontsize=8)
+        bottom.set_xlabel(quantity)
+        top.legend(**LEGEND)
+        bottom.legend(**LEGEND)
         pngs.append(_png(fig))
     return pngs

@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import struct
 
+import pytest
+
+from evcli import plots
 from evcli.plots import RUN_FIGURES
 from tests.conftest import FOCUS_YAML, REPO, focus_sweep, invoke
 
@@ -88,3 +91,31 @@ def test_a_reused_figure_draws_the_same_png_as_a_new_one(focus):
     assert len(plots._REUSABLE) == 3  # one-panel, two-panel, the motor map's height
     for name in jobs:
         assert reused[name] == new[name], name
+
+
+def test_the_energy_figure_s_parts_add_up_to_the_battery_s_net_energy(focus):
+    """The waterfall stacks the ledger's parts from the wheels to the battery: their sum is the
+    battery's net energy (its SOC drop) to within the ledger's residual, for both methods."""
+    from evcli.cycles import resolve_cycle
+    from evcli.runner import run_vehicle
+
+    outcome = run_vehicle(focus, "focus", resolve_cycle("udds"), ("backward", "forward"), "compiled")
+    for method in ("backward", "forward"):
+        s = outcome.summary(method)
+        parts = sum(s[key] for key, _ in plots.ENERGY_PARTS)
+        assert parts + s["ledger_residual_kwh"] == pytest.approx(s["net_battery_energy_kwh"], rel=1e-12)
+        assert abs(s["ledger_residual_kwh"]) < 1e-9 * s["net_battery_energy_kwh"]
+
+
+@pytest.mark.parametrize(
+    ("path", "label"),
+    [
+        ("body.mass_kg", "body: mass [kg]"),
+        ("battery.capacity_kwh", "battery: capacity [kWh]"),
+        ("road_load.air_density_kg_m3", "road load: air density [kg/m^3]"),
+        ("road_load.drag_coefficient", "road load: drag coefficient"),
+        ("motor.copper_loss_coeff_w_per_nm2", "motor: copper loss coeff w per nm2"),  # a compound unit stays
+    ],
+)
+def test_a_sweep_axis_is_named_by_its_field_and_unit(path, label):
+    assert plots.axis_label(path) == label
