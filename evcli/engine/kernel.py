@@ -67,12 +67,13 @@ def _cached_in_evsim_cache(function):
 
 
 @functools.cache
-def kernel_for(forward: bool, keep: bool, feedforward: bool):
+def kernel_for(forward: bool, keep: bool, feedforward: bool, grade: bool):
     """The drive of blocks of vehicles with one method's step rule (``forward``), keeping traces
-    or not (``keep``), with the drivers' feed-forward or without it (``feedforward``). The three
-    are constants of the compiled code, so that each kernel holds one loop over the block with
-    the other branches gone: a loop that may take either step rule or store rows does not
-    vectorise. A kernel is compiled when first asked for (`evsim run` keeps traces, a sweep does
+    or not (``keep``), with the drivers' feed-forward or without it (``feedforward``), on a
+    cycle with a grade or a flat one (``grade``). The four are constants of the compiled code, so
+    that each kernel holds one loop over the block with the other branches gone: a loop that may
+    take either step rule or store rows does not vectorise, and a branch not taken is not
+    compiled. A kernel is compiled when first asked for (`evsim run` keeps traces, a sweep does
     not), and cached."""
 
     @_cached_in_evsim_cache
@@ -86,7 +87,6 @@ def kernel_for(forward: bool, keep: bool, feedforward: bool):
         are the batch's records packed into blocks (``lanes.pack``), ``a_vehicle`` and
         ``a_driver`` one record of each, for their types. The trace rows go into ``rows`` (if
         kept), the totals into ``totals_out``."""
-        has_grade = options[0]
         start_time_s, start_speed_mps, band_low_mps, band_high_mps = start
         # each vehicle's state, totals and row in blocks of BLOCK columns, a row a field (a
         # constant width: LLVM then knows where each field's row lies), the first ones for types
@@ -108,7 +108,7 @@ def kernel_for(forward: bool, keep: bool, feedforward: bool):
             for k in range(table.shape[0]):
                 schedule = schedule_step(table, k)
                 if forward:
-                    if has_grade:  # the grade where each vehicle is (not vectorised)
+                    if grade:  # the grade where each vehicle is (not vectorised)
                         for j in range(width):
                             distance_m = take(states, j, state0).distance_m
                             grade_frac[j] = grade_along_course(distance_m, course_m, course_grade_frac)
@@ -145,9 +145,9 @@ def drive_each(forward, vehicle, driver, table, start, course_m, course_grade_fr
     """The drive of every vehicle of the records ``vehicle`` and ``driver``: in this thread for a
     few, else in a thread a core, each with its share of the blocks (the kernel releases the GIL)."""
     count = totals_out.shape[0]
-    any_feedforward = options[1]
+    has_grade, any_feedforward = options
     keep = rows.shape[1] == table.shape[0] + 1
-    kernel = kernel_for(bool(forward), keep, bool(forward and any_feedforward))
+    kernel = kernel_for(bool(forward), keep, bool(forward and any_feedforward), bool(forward and has_grade))
     inputs = (pack(vehicle), lane(vehicle, 0), pack(driver), lane(driver, 0), table, start, course_m,
               course_grade_frac, options, time_step_s)  # fmt: skip
     cores = os.cpu_count() or 1
