@@ -41,8 +41,11 @@ def worker_signals() -> None:
 
 
 def install() -> None:
-    """The main process's handlers, and a worker's signals in every process forked from it."""
+    """The main process's handlers, and a worker's signals in every process forked from it
+    (once a process: the console script and the CLI both ask)."""
     global _main_pid
+    if signal.getsignal(signal.SIGTERM) is interrupted:
+        return
     _main_pid = os.getpid()
     for signum in INTERRUPTS:
         signal.signal(signum, interrupted)

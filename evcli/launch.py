@@ -18,9 +18,9 @@ def draws_figures(args: list[str]) -> bool:
 
 
 def main() -> None:
-    interrupts.install()  # SIGTERM unwinds like Ctrl-C from here on
     drawing = None
     try:
+        interrupts.install()  # SIGTERM unwinds like Ctrl-C from here on
         from evcli import drawing
 
         if draws_figures(sys.argv[1:]):

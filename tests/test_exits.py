@@ -8,7 +8,7 @@ import errno
 import json
 import os
 import re
-import signal
+import select
 import subprocess
 import sys
 import time
@@ -17,7 +17,7 @@ from pathlib import Path
 import pytest
 
 import evcli.output
-from tests.conftest import FOCUS_YAML, REPO, invoke, invoke_raw
+from tests.conftest import FOCUS_YAML, REPO, focus_sweep, invoke, invoke_raw
 
 RUN = ["run", FOCUS_YAML, "--cycle", "ece15"]
 
@@ -150,49 +150,90 @@ def test_what_a_killed_run_left_is_removed_by_the_next_run_there(tmp_path):
     assert _hidden(tmp_path) == [f".other.tmp-{dead}-jkl", f".out.tmp-{alive}-ghi"]
 
 
-def _group_is_gone(pgid: int) -> bool:
-    try:
-        os.killpg(pgid, 0)
-    except ProcessLookupError:
-        return True
-    return False
+# The console script, with SIGTERM sent to its whole process group from inside one phase of its
+# work (the phase's function wrapped, as the signal would find it there): deterministic, where a
+# signal after a delay would land in whichever phase a machine's speed put there.
+SIGTERM_IN = """
+import os, signal, sys
+phase, argv = sys.argv[1], sys.argv[2:]
+
+def signalled(function):  # the signal just after the function (set-ups) or as it starts (work)
+    after = phase in ("first line", "drawing process forked")
+    def wrapper(*args, **kwargs):
+        result = function(*args, **kwargs) if after else None
+        os.killpg(0, signal.SIGTERM)  # the group: this process, its workers, the drawing process
+        return result if after else function(*args, **kwargs)
+    return wrapper
+
+import evcli.drawing, evcli.engine.run, evcli.interrupts, evcli.output, evcli.runner
+target = {
+    "first line": (evcli.interrupts, "install"),
+    "drawing process forked": (evcli.drawing, "start_early"),
+    "simulating": (evcli.runner, "run_vehicle"),
+    "simulating a sweep": (evcli.engine.run, "simulate"),
+    "writing": (evcli.output, "write_files"),
+}[phase]
+setattr(target[0], target[1], signalled(getattr(*target)))
+sys.argv = ["evsim", *argv]
+from evcli.launch import main
+main()
+"""
 
 
-@pytest.mark.parametrize("delay_s", [0.05, 0.3, 1.0])
-def test_sigterm_at_any_moment_of_a_run_ends_it_cleanly(tmp_path, delay_s):
-    """Rows 14 and 17: SIGTERM to the process group in any phase (imports, the early drawing
-    process, simulation, writing): exit 130 with one line, or the run had finished; never a
-    traceback, never a process left, never a half-written or hidden folder."""
-    out = tmp_path / "deep" / "er" / "out"
-    command = [sys.executable, "-m", "evcli", "run", str(FOCUS_YAML), "--cycle", "udds", "--out", str(out)]
-    child = subprocess.Popen(command, cwd=REPO, stderr=subprocess.PIPE, text=True, start_new_session=True)
-    time.sleep(delay_s)
-    os.killpg(child.pid, signal.SIGTERM)
+def _group(pgid: int) -> list[int]:
+    """The live (not zombie) processes of a process group, from /proc."""
+    members = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()  # after "pid (command)"
+        except OSError:
+            continue
+        if int(fields[2]) == pgid and fields[0] != "Z":
+            members.append(int(stat.parent.name))
+    return members
+
+
+def _group_ends(pgid: int, timeout_s: float = 30.0) -> bool:
+    """Wait for every process of the group to end (each one's pidfd turns readable when it does)."""
+    deadline = time.monotonic() + timeout_s
+    for pid in _group(pgid):
+        try:
+            fd = os.pidfd_open(pid)
+        except ProcessLookupError:
+            continue
+        try:
+            select.select([fd], [], [], max(deadline - time.monotonic(), 0.0))
+        finally:
+            os.close(fd)
+    return not _group(pgid)
+
+
+def _sigterm_in(phase: str, *argv) -> subprocess.CompletedProcess:
+    """The console script with ``argv``, SIGTERM to its process group in ``phase``; its group ended."""
+    child = subprocess.Popen([sys.executable, "-c", SIGTERM_IN, phase, *map(str, argv)], cwd=REPO,
+                             stderr=subprocess.PIPE, text=True, start_new_session=True)  # fmt: skip
     stderr = child.communicate(timeout=120)[1]
-    deadline = time.monotonic() + 10
-    while not _group_is_gone(child.pid) and time.monotonic() < deadline:
-        time.sleep(0.05)
-    assert _group_is_gone(child.pid), "a process of the run outlived it"
-    assert "Traceback" not in stderr
-    if child.returncode == 130:
-        assert stderr.endswith("evsim: interrupted; no results were written\n") and list(tmp_path.iterdir()) == []
-    elif child.returncode == -signal.SIGTERM:  # before Python had started evsim's own code
-        assert stderr == "" and list(tmp_path.iterdir()) == []
-    else:  # it had finished before the signal came
-        assert child.returncode == 0 and (out / "summary.json").is_file() and _hidden(out.parent) == []
+    assert _group_ends(child.pid), f"a process of the run outlived it ({phase})"
+    return subprocess.CompletedProcess(child.args, child.returncode, "", stderr)
+
+
+@pytest.mark.parametrize("phase", ["first line", "drawing process forked", "simulating", "writing"])
+def test_sigterm_in_any_phase_of_a_run_ends_it_cleanly(tmp_path, phase):
+    """Rows 14 and 17: SIGTERM to the process group at evsim's first line, just after the early
+    drawing process is forked, while simulating, while writing: exit 130 with one line; no
+    traceback, no process left (the drawing process included), no folder made for --out, no
+    hidden staging folder."""
+    out = tmp_path / "deep" / "er" / "out"
+    done = _sigterm_in(phase, "run", FOCUS_YAML, "--cycle", "udds", "--out", out)
+    assert done.returncode == 130, (phase, done.stderr)
+    assert done.stderr == "evsim: interrupted; no results were written\n", (phase, done.stderr)
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_sigterm_to_a_sweep_s_process_group_is_one_line(tmp_path):
-    """Row 16: SIGTERM to the process group while the sweep simulates (its staging folder is
-    there): the workers end quietly, the main process says it was interrupted, nothing is left."""
-    command = [sys.executable, "-m", "evcli", "sweep", str(FOCUS_YAML), "--cycle", "udds", "--method", "forward",
-               "--vary", "body.mass_kg=1200:2200:40000", "--out", str(tmp_path / "out")]  # fmt: skip
-    child = subprocess.Popen(command, cwd=REPO, stderr=subprocess.PIPE, text=True, start_new_session=True)
-    deadline = time.monotonic() + 120
-    while not any(p.name.startswith(".out.tmp-") for p in tmp_path.iterdir()) and time.monotonic() < deadline:
-        time.sleep(0.01)
-    os.killpg(child.pid, signal.SIGTERM)
-    stderr = child.communicate(timeout=120)[1]
-    assert "Traceback" not in stderr and child.returncode == 130, stderr
-    assert stderr.splitlines()[-1] == "evsim: interrupted; no results were written"
+    """Row 16: SIGTERM to the process group while the sweep simulates (its drawing process is up):
+    the workers end quietly, the main process says it was interrupted, nothing is left."""
+    out = tmp_path / "out"
+    done = _sigterm_in("simulating a sweep", *focus_sweep("body.mass_kg=1500:1900:3"), "--out", out)
+    assert done.returncode == 130 and done.stderr == "evsim: interrupted; no results were written\n", done.stderr
     assert list(tmp_path.iterdir()) == []
