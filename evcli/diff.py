@@ -19,6 +19,7 @@ from tabulate import tabulate
 
 from evcli.errors import EvsimError
 from evcli.output import BATCH_SCHEMA, RUN_SCHEMA, SWEEP_SCHEMA
+from evcli.resources import printable
 
 
 class DiffInputError(EvsimError):
@@ -135,7 +136,8 @@ def _load_sweep(folder: Path) -> ResultSet:
 
 
 def _run_key(document: dict) -> str:
-    return f"{Path(document['vehicle']['config']).stem}/{document['cycle']['name']}"
+    """A run's name in a diff, config/cycle (control characters escaped: it is printed)."""
+    return printable(f"{Path(document['vehicle']['config']).stem}/{document['cycle']['name']}")
 
 
 def load_results(path_arg: str) -> ResultSet:
@@ -187,11 +189,12 @@ def _check_document(path: Path, record: RunRecord) -> None:
         raise DiffInputError(f"{path}: {record.key}: malformed evsim summary ('methods' missing)")
     for method, metrics in methods.items():
         if not isinstance(metrics, dict):
-            raise DiffInputError(f"{path}: {record.key} ({method}): malformed evsim summary (not a mapping)")
+            raise DiffInputError(f"{path}: {record.key} ({printable(method)}): malformed evsim summary (not a mapping)")
         for metric, value in metrics.items():
             if value is not None and (isinstance(value, bool) or not isinstance(value, int | float)):
                 raise DiffInputError(
-                    f"{path}: {record.key} ({method}): {metric}: expected a number or null (got {value!r:.40})"
+                    f"{path}: {record.key} ({printable(method)}): {printable(metric)}: expected a number or null "
+                    f"(got {value!r:.40})"
                 )
 
 

@@ -92,8 +92,11 @@ def committed_folders() -> list[Path]:
 
 
 def _check_names_a_folder(target: Path) -> None:
+    """``target`` names a folder of its own, and no file stands where it would be."""
     if target.name in ("", ".", ".."):
         raise OutputError(f"--out {str(target)!r}: names no folder of its own; give a path such as outputs/run")
+    if target.exists() and not target.is_dir():
+        raise OutputError(f"{target}: exists and is not a folder; choose another --out")
 
 
 def check_writable(target: Path) -> None:
@@ -104,8 +107,6 @@ def check_writable(target: Path) -> None:
     probe = target if target.exists() else target.parent
     while not probe.exists() and probe != probe.parent:
         probe = probe.parent
-    if target.exists() and not target.is_dir():
-        raise OutputError(f"{target}: exists and is not a folder; choose another --out")
     if not probe.is_dir():
         raise OutputError(f"{target}: cannot write output ({probe} is not a folder)")
     try:  # a folder made and removed where the output's folders will be made: the real test
@@ -177,8 +178,6 @@ class Outcome:
 
 
 def _check_replaceable(target: Path, force: bool) -> None:
-    if not target.is_dir():
-        raise OutputError(f"{target}: exists and is not a folder; choose another --out")
     if any(target.iterdir()) and not is_evsim_folder(target) and not force:
         raise OutputError(
             f"{target}: folder exists and does not hold evsim results; "

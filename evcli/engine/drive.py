@@ -1,9 +1,8 @@
-"""The drive over a whole schedule: the step rule of a method taken step after step, each step's
-row added to the run's totals and, when a trace is kept, stored.
-
-:func:`drive` is itself jitable: the numpy executor calls it with one array per vehicle field (all
-N vehicles of a batch step together), the compiled executor calls it from a numba loop once per
-vehicle. One loop, two ways to run it (``executors.py``).
+"""The numpy executor's drive over a whole schedule: the step rule of a method taken step after
+step for all N vehicles of a batch at once (every value an array of N), each step's row added to
+the run's totals and, when a trace is kept, stored. The compiled executor's drive
+(``kernel.py``) takes the same steps in the same order, for blocks of vehicles side by side;
+:func:`schedule_step` serves both.
 """
 
 from __future__ import annotations
@@ -32,7 +31,6 @@ def schedule_step(table, k):
     )
 
 
-@jitable
 def drive(forward, vehicle, driver, table, start, course_m, course_grade_frac, options, time_step_s, rows):
     """Drive a schedule; return the run's totals (and fill ``rows`` if it has a row per grid row).
 
