@@ -36,9 +36,9 @@ TIME = "/usr/bin/time"  # GNU time: a finished process's wall time and peak memo
 ENGINE_CALL = """
 import sys, time
 sys.path.insert(0, sys.argv[1])
-from evcli.cycles import resolve_cycle
-from evcli.engine.run import cycle_grid, simulate
-from evcli.spec import load_spec
+from evcli.inputs.cycles import resolve_cycle
+from evcli.engine.simulation import cycle_grid, simulate
+from evcli.inputs.spec import load_spec
 spec = load_spec(sys.argv[1] + "/configs/focus.yaml")
 try:
     from evcli.engine.assembly import assemble

@@ -7,9 +7,9 @@ from pathlib import Path
 
 from tabulate import tabulate
 
-from evcli.cycles import bundled_cycle_names, resolve_cycle
-from evcli.runner import run_vehicle
-from evcli.spec import load_spec
+from evcli.inputs.cycles import bundled_cycle_names, resolve_cycle
+from evcli.inputs.spec import load_spec
+from evcli.studies.run import run_vehicle
 
 REPO = Path(__file__).resolve().parents[1]
 

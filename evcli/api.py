@@ -19,13 +19,13 @@ from pathlib import Path
 
 import numpy as np
 
-from evcli.cycles import DriveCycle, resolve_cycle
-from evcli.engine.run import DEFAULT_EXECUTOR, METHODS
+from evcli.engine.simulation import DEFAULT_EXECUTOR, METHODS
 from evcli.errors import ConfigError, CycleError
-from evcli.resources import config_path
-from evcli.runner import RunOutcome, run_vehicles
-from evcli.spec import VehicleSpec
-from evcli.spec import load_spec as _load_spec_file
+from evcli.inputs.cycles import DriveCycle, resolve_cycle
+from evcli.inputs.resources import config_path
+from evcli.inputs.spec import VehicleSpec
+from evcli.inputs.spec import load_spec as _load_spec_file
+from evcli.studies.run import RunOutcome, run_vehicles
 
 __all__ = ["Result", "config_path", "load_cycle", "load_spec", "read_sweep", "simulate"]
 

@@ -20,18 +20,20 @@ import typer
 from rich.console import Console
 from tabulate import tabulate
 
-from evcli import __version__, interrupts, output, resources, units
-from evcli.batch import DEFAULT_CYCLES, batch_files, plan_batch, run_batch, summary_table
-from evcli.cycles import ALIASES, bundled_cycle_names, resolve_cycle
-from evcli.diff import diff_json, diff_markdown, diff_results, load_results
+from evcli import __version__, interrupts, units
 from evcli.drawing import drawing_pool
 from evcli.engine.executors import EXECUTORS, kernel_is_compiled
 from evcli.errors import EvsimError
-from evcli.output import check_writable, staged_folder, write_files, write_folder
-from evcli.report import fmt_figure, run_folder_files
-from evcli.runner import run_vehicle
-from evcli.spec import flatten_spec, load_spec, plausibility_warnings, read_yaml, spec_from_mapping
-from evcli.sweep import (
+from evcli.inputs import resources
+from evcli.inputs.cycles import ALIASES, bundled_cycle_names, resolve_cycle
+from evcli.inputs.spec import flatten_spec, load_spec, plausibility_warnings, read_yaml, spec_from_mapping
+from evcli.outputs import folders as output
+from evcli.outputs.diff import diff_json, diff_markdown, diff_results, load_results
+from evcli.outputs.folders import check_writable, staged_folder, write_files, write_folder
+from evcli.outputs.run_report import fmt_figure, run_folder_files
+from evcli.studies.batch import DEFAULT_CYCLES, batch_files, plan_batch, run_batch, summary_table
+from evcli.studies.run import run_vehicle
+from evcli.studies.sweep import (
     COMPILE_NOTICE,
     SweepError,
     chunk_count,

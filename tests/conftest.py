@@ -11,10 +11,10 @@ import pytest
 from typer.testing import CliRunner
 
 from evcli.cli import INTERNAL_ERROR, run_cli
-from evcli.cycles import DriveCycle
 from evcli.engine.assembly import assemble
-from evcli.engine.run import cycle_grid, simulate
-from evcli.spec import VehicleSpec, load_spec
+from evcli.engine.simulation import cycle_grid, simulate
+from evcli.inputs.cycles import DriveCycle
+from evcli.inputs.spec import VehicleSpec, load_spec
 
 REPO = Path(__file__).resolve().parents[1]
 FOCUS_YAML = REPO / "configs" / "focus.yaml"

@@ -15,11 +15,11 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from evcli.control.pid import pid_pedal
-from evcli.cycles import resolve_cycle
 from evcli.engine.assembly import ASSEMBLY, spec_columns, spec_kinds, vehicle_records
 from evcli.engine.records import Vehicle as VehicleRecords
+from evcli.inputs.cycles import resolve_cycle
+from evcli.inputs.spec import KINDS, load_spec
 from evcli.physics import brakes, powertrain, road_load, transmission
-from evcli.spec import KINDS, load_spec
 from tests.conftest import FOCUS_YAML, run_one, variant
 
 # an example config of each kind of each section (the Focus carries every kind there is today)

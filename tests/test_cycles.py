@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from evcli.cycles import bundled_cycle_names, load_cycle_csv, resolve_cycle
+from evcli.inputs.cycles import bundled_cycle_names, load_cycle_csv, resolve_cycle
 from tests.conftest import run_one
 
 # cycles/README.md: published duration [s] and distance [km] (with the tolerance of the rounding)

@@ -4,9 +4,9 @@ backward, forward converges in dt, batches equal single runs."""
 import numpy as np
 import pytest
 
-from evcli.cycles import bundled_cycle_names, resolve_cycle
 from evcli.engine.assembly import assemble
-from evcli.engine.run import cycle_grid, simulate
+from evcli.engine.simulation import cycle_grid, simulate
+from evcli.inputs.cycles import bundled_cycle_names, resolve_cycle
 from tests.conftest import constant_cycle, hilly_cycle, run_one, variant
 
 

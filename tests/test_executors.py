@@ -6,10 +6,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from evcli.cycles import bundled_cycle_names, resolve_cycle
 from evcli.engine.assembly import assemble
-from evcli.engine.run import cycle_grid, simulate
-from evcli.spec import load_spec
+from evcli.engine.simulation import cycle_grid, simulate
+from evcli.inputs.cycles import bundled_cycle_names, resolve_cycle
+from evcli.inputs.spec import load_spec
 from tests.conftest import REPO, constant_cycle, hilly_cycle, variant
 
 CONFIGS = sorted((REPO / "configs").glob("*.yaml"))

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import pytest
 
-import evcli.output
+import evcli.outputs.folders
 from tests.conftest import FOCUS_YAML, REPO, focus_sweep, invoke, invoke_raw
 
 RUN = ["run", FOCUS_YAML, "--cycle", "ece15"]
@@ -91,7 +91,7 @@ def test_the_folders_made_for_out_go_when_the_write_fails(tmp_path, monkeypatch,
     def fails(folder, files):
         raise failure
 
-    monkeypatch.setattr(evcli.output, "write_files", fails)
+    monkeypatch.setattr(evcli.outputs.folders, "write_files", fails)
     result = invoke(*RUN, "--out", tmp_path / "small" / "a" / "b" / "out")
     if isinstance(failure, OSError):
         assert result.exit_code == 2 and "cannot write output (No space left on device)" in result.stderr
@@ -113,7 +113,7 @@ def test_a_failed_final_rename_puts_the_earlier_results_back(tmp_path, monkeypat
             raise OSError(errno.EXDEV, "Invalid cross-device link")
         rename(source, destination)
 
-    monkeypatch.setattr(evcli.output.os, "rename", refuses_the_staging_folder)
+    monkeypatch.setattr(evcli.outputs.folders.os, "rename", refuses_the_staging_folder)
     result = invoke(*RUN, "--out", out, "--method", "backward")
     assert result.exit_code == 2 and "cannot write output (Invalid cross-device link)" in result.stderr
     assert (out / "summary.json").read_bytes() == before and _hidden(tmp_path) == []
@@ -124,14 +124,14 @@ def test_an_interrupt_after_the_results_are_in_place_says_so(tmp_path, monkeypat
     message says so (not "no results were written")."""
     out = tmp_path / "out"
     assert invoke(*RUN, "--out", out).exit_code == 0
-    rmtree = evcli.output.shutil.rmtree
+    rmtree = evcli.outputs.folders.shutil.rmtree
 
     def interrupted_on_the_old_folder(path, *args, **kwargs):
         if ".old-" in str(path):
             raise KeyboardInterrupt
         rmtree(path, *args, **kwargs)
 
-    monkeypatch.setattr(evcli.output.shutil, "rmtree", interrupted_on_the_old_folder)
+    monkeypatch.setattr(evcli.outputs.folders.shutil, "rmtree", interrupted_on_the_old_folder)
     result = invoke(*RUN, "--out", out, "--method", "backward")
     assert result.exit_code == 130 and result.stderr.startswith("evsim: interrupted after the results were written")
     assert list(json.loads((out / "summary.json").read_text())["methods"]) == ["backward"]  # the new run
@@ -165,13 +165,13 @@ def signalled(function):  # the signal just after the function (set-ups) or as i
         return result if after else function(*args, **kwargs)
     return wrapper
 
-import evcli.drawing, evcli.engine.run, evcli.interrupts, evcli.output, evcli.runner
+import evcli.drawing, evcli.engine.simulation, evcli.interrupts, evcli.outputs.folders, evcli.studies.run
 target = {
     "first line": (evcli.interrupts, "install"),
     "drawing process forked": (evcli.drawing, "start_early"),
-    "simulating": (evcli.runner, "run_vehicle"),
-    "simulating a sweep": (evcli.engine.run, "simulate"),
-    "writing": (evcli.output, "write_files"),
+    "simulating": (evcli.studies.run, "run_vehicle"),
+    "simulating a sweep": (evcli.engine.simulation, "simulate"),
+    "writing": (evcli.outputs.folders, "write_files"),
 }[phase]
 setattr(target[0], target[1], signalled(getattr(*target)))
 sys.argv = ["evsim", *argv]

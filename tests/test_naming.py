@@ -5,7 +5,7 @@ import re
 from pydantic import BaseModel
 
 from evcli.engine.trace import TRACE_COLUMNS
-from evcli.spec import VehicleSpec
+from evcli.inputs.spec import VehicleSpec
 
 UNIT_SUFFIX = re.compile(
     r"_(kg|m|m2|s|kmh|mps|mps2|n|nm|w|kw|kwh|v|a|ohm|pct|frac|rad_s|kg_m2|kg_m3|w_per_nm2|w_per_rad_s|"

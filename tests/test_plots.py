@@ -6,8 +6,8 @@ import struct
 
 import pytest
 
-from evcli import plots
-from evcli.plots import RUN_FIGURES
+from evcli.outputs import figures as plots
+from evcli.outputs.figures import RUN_FIGURES
 from tests.conftest import FOCUS_YAML, REPO, focus_sweep, invoke
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
@@ -75,10 +75,10 @@ def test_batch_and_sweep_figures(tmp_path):
 def test_a_reused_figure_draws_the_same_png_as_a_new_one(focus):
     """Figures are drawn into the last figure of their layout (its axes and ticks kept): every
     run figure drawn after all the others equals the one drawn into a new figure, byte for byte."""
-    from evcli import plots
-    from evcli.cycles import resolve_cycle
     from evcli.drawing import draw
-    from evcli.runner import run_vehicle
+    from evcli.inputs.cycles import resolve_cycle
+    from evcli.outputs import figures as plots
+    from evcli.studies.run import run_vehicle
 
     outcome = run_vehicle(focus, "focus", resolve_cycle("ece15"), ("backward", "forward"))
     jobs = plots.run_figure_jobs(outcome)
@@ -96,8 +96,8 @@ def test_a_reused_figure_draws_the_same_png_as_a_new_one(focus):
 def test_the_energy_figure_s_parts_add_up_to_the_battery_s_net_energy(focus):
     """The waterfall stacks the ledger's parts from the wheels to the battery: their sum is the
     battery's net energy (its SOC drop) to within the ledger's residual, for both methods."""
-    from evcli.cycles import resolve_cycle
-    from evcli.runner import run_vehicle
+    from evcli.inputs.cycles import resolve_cycle
+    from evcli.studies.run import run_vehicle
 
     outcome = run_vehicle(focus, "focus", resolve_cycle("udds"), ("backward", "forward"), "compiled")
     for method in ("backward", "forward"):

@@ -1,6 +1,6 @@
 """The README's quickstart is the set-up, and the config reference documents every field, current."""
 
-from evcli.spec import flatten_spec
+from evcli.inputs.spec import flatten_spec
 from tests.conftest import REPO
 
 
@@ -18,7 +18,7 @@ def test_every_config_field_is_in_the_config_reference(focus):
 
 
 def test_the_config_reference_is_current():
-    """docs/config.md is what the spec models write (python -m evcli.config_reference)."""
-    from evcli.config_reference import config_reference_markdown
+    """docs/config.md is what the spec models write (python -m evcli.inputs.config_reference)."""
+    from evcli.inputs.config_reference import config_reference_markdown
 
     assert (REPO / "docs" / "config.md").read_text() == config_reference_markdown()

@@ -16,11 +16,11 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from evcli.cycles import bundled_cycle_names, load_cycle_csv, resolve_cycle
 from evcli.errors import EvsimError
-from evcli.report import report_markdown, summary_document
-from evcli.runner import run_vehicles
-from evcli.spec import VehicleSpec, load_spec, spec_from_mapping
+from evcli.inputs.cycles import bundled_cycle_names, load_cycle_csv, resolve_cycle
+from evcli.inputs.spec import VehicleSpec, load_spec, spec_from_mapping
+from evcli.outputs.run_report import report_markdown, summary_document
+from evcli.studies.run import run_vehicles
 from tests.conftest import FOCUS_YAML, REPO, constant_cycle, invoke, run_one, variant
 
 FUZZ_EXAMPLES = 200  # per fuzz test; four fuzz tests: 800 examples in every CI run
@@ -261,12 +261,12 @@ def test_an_unwritable_output_folder_is_a_clear_error(tmp_path):
 
 
 def test_a_full_disk_is_a_clear_error_and_leaves_nothing(tmp_path, monkeypatch):
-    import evcli.output
+    import evcli.outputs.folders
 
     def full(_fd):
         raise OSError(errno.ENOSPC, "No space left on device")
 
-    monkeypatch.setattr(evcli.output.os, "fsync", full)
+    monkeypatch.setattr(evcli.outputs.folders.os, "fsync", full)
     out = tmp_path / "out"
     result = invoke("run", FOCUS_YAML, "--cycle", "ece15", "--out", out)
     assert result.exit_code == 2 and "No space left on device" in result.stderr
@@ -356,8 +356,8 @@ def test_sweep_file_loader_on_random_plans(tmp_path, vary, extra, cycle):
     """A sweep file of random varied paths and values: a plan, or one line naming the file."""
     import yaml
 
-    from evcli.spec import read_yaml
-    from evcli.sweep import plan_from_file
+    from evcli.inputs.spec import read_yaml
+    from evcli.studies.sweep import plan_from_file
 
     path = tmp_path / "fuzz-sweep.yaml"
     path.write_text(yaml.safe_dump({"config": str(FOCUS_YAML), "cycle": cycle, "vary": vary, **extra}))
@@ -386,7 +386,7 @@ def _mutated(document, data, depth=0):
 @given(st.data())
 def test_diff_loader_on_mutated_summaries(tmp_path, run_summary, data):
     """A run's summary.json with one value replaced anywhere: read, or one line naming the file."""
-    from evcli.diff import diff_results, load_results
+    from evcli.outputs.diff import diff_results, load_results
 
     path = tmp_path / "summary.json"
     path.write_text(json.dumps(_mutated(run_summary, data)))
@@ -396,7 +396,7 @@ def test_diff_loader_on_mutated_summaries(tmp_path, run_summary, data):
 @FUZZ
 @given(st.binary(max_size=2000))
 def test_diff_loader_on_any_bytes(tmp_path, data):
-    from evcli.diff import load_results
+    from evcli.outputs.diff import load_results
 
     path = tmp_path / "summary.json"
     path.write_bytes(data)

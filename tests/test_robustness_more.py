@@ -251,10 +251,10 @@ def test_values_beyond_floating_point_are_refused_as_input(tmp_path, old, new, e
 def test_a_result_with_infinite_figures_is_never_valid(focus):
     """Row 7, behind the spec's floors: a battery record of 5e-324 Ah put straight into the engine
     gives an infinite SOC drop; the result is invalid for that reason, in both methods."""
-    from evcli.cycles import resolve_cycle
     from evcli.engine.assembly import assemble
-    from evcli.engine.run import cycle_grid, simulate
+    from evcli.engine.simulation import cycle_grid, simulate
     from evcli.engine.validity import invalid_because, is_valid
+    from evcli.inputs.cycles import resolve_cycle
 
     vehicle, driver, dt = assemble([focus, focus])
     vehicle.battery.capacity_ah[0] = 5e-324

@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from evcli.cycles import resolve_cycle
+from evcli.inputs.cycles import resolve_cycle
 from tests.conftest import FOCUS_YAML, constant_cycle, invoke, run_one, variant
 
 METHODS = ["backward", "forward"]

@@ -132,7 +132,7 @@ def test_sweep_csv_shared_with_a_helper_process_is_the_same_file():
     """sweep.csv formatted in pieces by this process and a pool's, whoever takes which, equals
     the file formatted here alone; each invalid variant's reason lands on its own row."""
     from evcli.drawing import drawing_pool
-    from evcli.sweep import _sweep_csv
+    from evcli.studies.sweep import _sweep_csv
 
     count = 1003  # pieces of uneven length
     rng = np.random.default_rng(1)
@@ -162,8 +162,8 @@ def test_sweep_csv_shared_with_a_helper_process_is_the_same_file():
 def test_a_sweep_says_when_it_compiles_its_kernel(tmp_path, monkeypatch):
     """The first sweep after an install compiles the kernel (a few seconds): a note says so, and
     only then; the kernel is cached once it ran."""
-    from evcli import sweep
     from evcli.engine.executors import kernel_is_compiled
+    from evcli.studies import sweep
 
     args = [*focus_sweep("body.mass_kg=1500,1700"), "--out"]
     assert invoke(*args, tmp_path / "a").exit_code == 0

@@ -124,7 +124,7 @@ def _within(field, draw_fraction: float) -> float:
 def _random_spec(data):
     from hypothesis import strategies as st
 
-    from evcli.spec import VehicleSpec, section_model
+    from evcli.inputs.spec import VehicleSpec, section_model
 
     focus = VehicleSpec.model_validate(__import__("yaml").safe_load(FOCUS_YAML.read_text()))
     raw = focus.model_dump()
@@ -158,7 +158,7 @@ def test_random_valid_specs_give_a_result_or_a_one_line_error():
 
     import evcli
     from evcli.errors import EvsimError
-    from evcli.spec import spec_from_mapping
+    from evcli.inputs.spec import spec_from_mapping
 
     cycle = evcli.load_cycle(time_s=[0, 5, 15, 25, 30], speed_mps=[0, 6, 14, 3, 0], grade_frac=[0, 0.04, -0.06, 0, 0])
 
@@ -172,7 +172,7 @@ def test_random_valid_specs_give_a_result_or_a_one_line_error():
         except EvsimError as exc:
             assert "\n" not in str(exc)
             return
-        from evcli.report import report_markdown, summary_json
+        from evcli.outputs.run_report import report_markdown, summary_json
 
         report_markdown(result.outcome)
         summary_json(result.outcome)
@@ -187,7 +187,7 @@ def test_standstill_rows_show_no_acceleration_and_no_road_load(focus):
     in the trace, in both engines (on a grade too: the brakes hold it there)."""
     import numpy as np
 
-    from evcli.cycles import resolve_cycle
+    from evcli.inputs.cycles import resolve_cycle
     from tests.conftest import hilly_cycle, run_one
 
     for cycle in (resolve_cycle("udds"), hilly_cycle()):
@@ -307,7 +307,7 @@ def test_diff_compares_two_sweeps_variant_by_variant(tmp_path):
 
 def test_the_batch_figure_marks_invalid_results(tmp_path):
     """An invalid result is drawn hatched, with a legend entry that says so (it is not hidden)."""
-    from evcli.plots import batch_figure
+    from evcli.outputs.figures import batch_figure
 
     weak = _config(tmp_path, {"max_torque_nm: 250 ": "max_torque_nm: 215 "})
     out = tmp_path / "batch"

@@ -30,9 +30,9 @@ from evcli.engine.records import (
     Wheels,
 )
 from evcli.errors import SimulationError
+from evcli.inputs.spec import KIND_SECTIONS, VehicleSpec, flatten_spec
 from evcli.physics import battery
 from evcli.physics.road_load import equivalent_mass_kg
-from evcli.spec import KIND_SECTIONS, VehicleSpec, flatten_spec
 
 Columns = Mapping[str, np.ndarray]
 

@@ -15,11 +15,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from evcli.cycles import CycleGrid
-from evcli.drive_quality import epa_band_mps
 from evcli.engine.drive import SCHEDULE_COLUMNS, drive
+from evcli.engine.drive_quality import epa_band_mps
 from evcli.engine.records import TRACE_COLUMNS, Vehicle, vehicle_count
 from evcli.engine.totals import TOTALS
+from evcli.inputs.cycles import CycleGrid
 
 EXECUTORS = ("compiled", "numpy")
 

@@ -16,8 +16,8 @@ from __future__ import annotations
 import numpy as np
 
 from evcli import units
-from evcli.cycles import CycleGrid
 from evcli.engine.records import Vehicle
+from evcli.inputs.cycles import CycleGrid
 from evcli.physics import brakes
 
 LOSS_COLUMNS = {

@@ -8,8 +8,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from evcli.cycles import CycleGrid
 from evcli.engine.records import TRACE_COLUMNS
+from evcli.inputs.cycles import CycleGrid
 
 __all__ = ["TRACE_COLUMNS", "Trace"]
 

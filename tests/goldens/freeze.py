@@ -19,8 +19,8 @@ from pathlib import Path
 
 import numpy as np
 
-from evcli.cycles import resolve_cycle
-from evcli.spec import load_spec
+from evcli.inputs.cycles import resolve_cycle
+from evcli.inputs.spec import load_spec
 from tests.conftest import FOCUS_YAML, hilly_cycle, run_one
 
 HERE = Path(__file__).resolve().parent

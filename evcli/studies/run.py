@@ -6,14 +6,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from evcli.cycles import DriveCycle
-from evcli.drive_quality import epa_band_mps
 from evcli.engine.assembly import assemble, kind_groups
-from evcli.engine.run import DEFAULT_EXECUTOR, METHODS, BatchResult, cycle_grid, simulate
+from evcli.engine.drive_quality import epa_band_mps
+from evcli.engine.simulation import DEFAULT_EXECUTOR, METHODS, BatchResult, cycle_grid, simulate
 from evcli.engine.totals import SHORTFALL_TOLERANCE_N
 from evcli.engine.validity import EPA_TOLERATED_EXCURSION_S, SHORTFALL_TOLERATED_S, always_defined, invalid_because
-from evcli.resources import readable
-from evcli.spec import VehicleSpec
+from evcli.inputs.cycles import DriveCycle
+from evcli.inputs.resources import readable
+from evcli.inputs.spec import VehicleSpec
 
 
 @dataclass(frozen=True)

@@ -12,7 +12,7 @@ from pathlib import Path
 
 from evcli.errors import ConfigError, EvsimError
 
-_PACKAGE_DIR = Path(__file__).resolve().parent
+_PACKAGE_DIR = Path(__file__).resolve().parents[1]  # evcli/
 
 
 def read_input(path: Path, limit_bytes: int, kind: str, error: type[EvsimError]) -> bytes:

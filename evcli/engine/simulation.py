@@ -6,13 +6,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from evcli.cycles import CycleGrid, DriveCycle
 from evcli.engine.executors import EXECUTORS, run, schedule_of
 from evcli.engine.records import TRACE_COLUMNS, Vehicle, vehicle_count
 from evcli.engine.summary import summary_from_totals
 from evcli.engine.totals import TOTALS
 from evcli.engine.trace import Trace
 from evcli.errors import SimulationError
+from evcli.inputs.cycles import CycleGrid, DriveCycle
 
 METHODS = ("backward", "forward")
 MAX_TRACE_BYTES = 4 * 2**30  # the traces one simulation may hold in memory

@@ -22,7 +22,7 @@ import numpy as np
 
 from evcli import units
 from evcli.errors import CycleError
-from evcli.resources import bundled_dir, read_input
+from evcli.inputs.resources import bundled_dir, read_input
 
 SPEED_COLUMNS = {"speed_kmh": units.kmh_to_mps, "speed_mps": lambda v: v, "speed_mph": units.mph_to_mps}
 KNOWN_COLUMNS = ["time_s", *SPEED_COLUMNS, "grade_pct"]

@@ -1,12 +1,12 @@
 """The config reference (docs/config.md), written from the spec models so that it cannot drift
-from them: ``python -m evcli.config_reference > docs/config.md`` (a test checks it is current)."""
+from them: ``python -m evcli.inputs.config_reference > docs/config.md`` (a test checks it is current)."""
 
 from __future__ import annotations
 
 from pydantic import BaseModel
 
-from evcli.resources import config_path
-from evcli.spec import KINDS, VehicleSpec, flatten_spec, load_spec
+from evcli.inputs.resources import config_path
+from evcli.inputs.spec import KINDS, VehicleSpec, flatten_spec, load_spec
 
 HEADER = """# The vehicle config
 

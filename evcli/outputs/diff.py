@@ -18,8 +18,8 @@ from pathlib import Path
 from tabulate import tabulate
 
 from evcli.errors import EvsimError
-from evcli.output import BATCH_SCHEMA, RUN_SCHEMA, SWEEP_SCHEMA
-from evcli.resources import printable
+from evcli.inputs.resources import printable
+from evcli.outputs.folders import BATCH_SCHEMA, RUN_SCHEMA, SWEEP_SCHEMA
 
 
 class DiffInputError(EvsimError):

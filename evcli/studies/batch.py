@@ -19,15 +19,15 @@ from pathlib import Path
 from tabulate import tabulate
 
 from evcli import __version__, interrupts
-from evcli.cycles import DriveCycle, resolve_cycle
 from evcli.drawing import draw_each
-from evcli.engine.run import DEFAULT_EXECUTOR
+from evcli.engine.simulation import DEFAULT_EXECUTOR
 from evcli.errors import ConfigError, EvsimError
-from evcli.output import BATCH_SCHEMA, write_files
-from evcli.report import run_folder_files, run_folder_text_files, summary_document
-from evcli.resources import config_path
-from evcli.runner import run_vehicles
-from evcli.spec import VehicleSpec, load_spec
+from evcli.inputs.cycles import DriveCycle, resolve_cycle
+from evcli.inputs.resources import config_path
+from evcli.inputs.spec import VehicleSpec, load_spec
+from evcli.outputs.folders import BATCH_SCHEMA, write_files
+from evcli.outputs.run_report import run_folder_files, run_folder_text_files, summary_document
+from evcli.studies.run import run_vehicles
 
 DEFAULT_CYCLES = ("udds", "nedc", "wltp")
 
@@ -132,7 +132,7 @@ def _run_group(
         folder = staging / plan.folder
         folder.mkdir()
         if plots and not draw_here:
-            from evcli.plots import run_figure_jobs
+            from evcli.outputs.figures import run_figure_jobs
 
             jobs = run_figure_jobs(outcome)
             write_files(folder, run_folder_text_files(outcome, list(jobs)))
@@ -190,7 +190,7 @@ def batch_files(documents: list[dict], plots: bool = True) -> dict[str, str | by
     """summary.md, summary.csv, batch.json and (``plots``) consumption.png of a batch."""
     figures = {}
     if plots:
-        from evcli.plots import batch_figure
+        from evcli.outputs.figures import batch_figure
 
         figures["consumption.png"] = batch_figure(documents)
     return {

@@ -15,8 +15,8 @@ import numpy as np
 
 from evcli import units
 from evcli.drawing import draw, draw_on_two_cores, nth
-from evcli.drive_quality import epa_band_mps
-from evcli.resources import printable
+from evcli.engine.drive_quality import epa_band_mps
+from evcli.inputs.resources import printable
 
 MAX_POINTS = 1500
 MAX_SWEEP_POINTS = 5000  # dots per sweep figure

@@ -27,16 +27,16 @@ from pydantic import BaseModel, ValidationError
 from tabulate import tabulate
 
 from evcli import __version__
-from evcli.cycles import DriveCycle, finite_number, resolve_cycle
 from evcli.engine.assembly import driver_records, spec_columns, spec_kinds, vehicle_records
 from evcli.engine.executors import kernel_is_compiled
-from evcli.engine.run import DEFAULT_EXECUTOR, cycle_grid, simulate
+from evcli.engine.simulation import DEFAULT_EXECUTOR, cycle_grid, simulate
 from evcli.engine.validity import REASONS, invalid_because, is_valid
 from evcli.errors import CycleError, EvsimError
-from evcli.output import SWEEP_SCHEMA
-from evcli.report import trace_csv
-from evcli.resources import config_path, printable, readable, short_repr
-from evcli.spec import VehicleSpec, _format_error, flatten_spec, load_spec
+from evcli.inputs.cycles import DriveCycle, finite_number, resolve_cycle
+from evcli.inputs.resources import config_path, printable, readable, short_repr
+from evcli.inputs.spec import VehicleSpec, _format_error, flatten_spec, load_spec
+from evcli.outputs.folders import SWEEP_SCHEMA
+from evcli.outputs.run_report import trace_csv
 
 MAX_SWEEP_VARIANTS = 10_000_000  # a limit on the work (and the table's memory) one sweep may ask for
 COMPILE_NOTICE = "compiling the simulation kernel (once after an install or an update: a few seconds)"
@@ -316,7 +316,7 @@ def run_sweep(
             results[method]["valid"] = _scatter(count, good, is_valid(method, simulated).astype(float))
     figures = {}
     if plots and valid.any():
-        from evcli.plots import sweep_figures
+        from evcli.outputs.figures import sweep_figures
 
         figures = sweep_figures(table, valid, results, pool)
     files = {

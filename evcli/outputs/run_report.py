@@ -13,10 +13,10 @@ from tabulate import tabulate
 from evcli import __version__, units
 from evcli.engine.summary import LOSS_COLUMNS
 from evcli.engine.trace import TRACE_COLUMNS
-from evcli.output import RUN_SCHEMA
-from evcli.resources import printable
-from evcli.runner import RunOutcome, limit_episodes
-from evcli.spec import flatten_spec, plausibility_warnings
+from evcli.inputs.resources import printable
+from evcli.inputs.spec import flatten_spec, plausibility_warnings
+from evcli.outputs.folders import RUN_SCHEMA
+from evcli.studies.run import RunOutcome, limit_episodes
 
 # (summary key, label, unit, decimals) of the side-by-side table
 COMPARISON_ROWS = [
@@ -155,7 +155,7 @@ def run_folder_files(outcome: RunOutcome, plots: bool = True, pool=None) -> dict
     ``pool`` if given)."""
     figures = {}
     if plots:
-        from evcli.plots import run_figures
+        from evcli.outputs.figures import run_figures
 
         figures = run_figures(outcome, pool)
     return {**run_folder_text_files(outcome, list(figures)), **figures}
@@ -205,7 +205,7 @@ def report_markdown(outcome: RunOutcome, figures: list[str] = ()) -> str:
         lines += _paper_section(outcome, methods)
     lines += _inputs_section(outcome)
     if figures:
-        from evcli.plots import RUN_FIGURES
+        from evcli.outputs.figures import RUN_FIGURES
 
         lines += ["## Figures", ""]
         for name in figures:

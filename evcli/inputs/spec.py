@@ -30,7 +30,7 @@ from pydantic import (
 )
 
 from evcli.errors import ConfigError
-from evcli.resources import CONTROL_CATEGORIES, read_input, short_repr
+from evcli.inputs.resources import CONTROL_CATEGORIES, read_input, short_repr
 
 
 def _not_a_boolean(value: Any) -> Any:
