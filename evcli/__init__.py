@@ -11,6 +11,22 @@ _API = ("Result", "config_path", "load_cycle", "load_spec", "read_sweep", "simul
 __all__ = ["EvsimError", *_API, "__version__"]
 
 
+def main() -> None:
+    """The ``evsim`` console script: the interrupts taken over first, then the CLI (whose
+    imports take a few tenths of a second: Ctrl-C or SIGTERM meanwhile is one line, exit 130)."""
+    import sys
+
+    from evcli import interrupts
+
+    try:
+        interrupts.install()
+        from evcli.cli import main as cli_main
+    except KeyboardInterrupt:
+        print("evsim: interrupted; no results were written", file=sys.stderr)
+        sys.exit(130)
+    cli_main()
+
+
 def __getattr__(name: str):
     if name in _API:
         from evcli import api

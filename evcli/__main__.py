@@ -1,5 +1,5 @@
 """``python -m evcli``: the same as the ``evsim`` console script."""
 
-from evcli.launch import main
+from evcli import main
 
 main()

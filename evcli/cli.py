@@ -21,26 +21,26 @@ from rich.console import Console
 from tabulate import tabulate
 
 from evcli import __version__, interrupts, units
-from evcli.drawing import drawing_pool
-from evcli.engine.executors import EXECUTORS, kernel_is_compiled
-from evcli.errors import EvsimError
+from evcli.engine.executors import COMPILE_NOTICE, EXECUTORS, kernel_is_compiled
+from evcli.errors import EvsimError, SweepError
 from evcli.inputs import resources
 from evcli.inputs.cycles import ALIASES, bundled_cycle_names, resolve_cycle
 from evcli.inputs.spec import flatten_spec, load_spec, plausibility_warnings, read_yaml, spec_from_mapping
 from evcli.outputs import folders as output
+from evcli.outputs.batch_report import batch_files, summary_table, write_batch
 from evcli.outputs.diff import diff_json, diff_markdown, diff_results, load_results
 from evcli.outputs.folders import check_writable, staged_folder, write_files, write_folder
 from evcli.outputs.run_report import fmt_figure, run_folder_files
-from evcli.studies.batch import DEFAULT_CYCLES, batch_files, plan_batch, run_batch, summary_table
+from evcli.outputs.sweep_report import write_sweep
+from evcli.studies.batch import DEFAULT_CYCLES, plan_batch, simulate_batch
 from evcli.studies.run import run_vehicle
 from evcli.studies.sweep import (
-    COMPILE_NOTICE,
-    SweepError,
     chunk_count,
     is_sweep,
     make_plan,
     plan_from_file,
-    run_sweep,
+    sweep_chunks,
+    sweep_variants,
     trace_size_estimate_mb,
     variant_count,
 )
@@ -181,15 +181,9 @@ def run(
         methods = method.engines
         target = out if out is not None else Path("outputs") / f"{config_path.stem}-{drive_cycle.name}"
         check_writable(target)  # before the simulation, not after it
-        pool = None if no_plots else drawing_pool()  # its processes import matplotlib meanwhile
-        try:
-            _note_compiling(executor, quiet)
-            outcome = run_vehicle(spec, config, drive_cycle, methods, executor.value)
-            files = run_folder_files(outcome, plots=not no_plots, pool=pool)
-            written = write_folder(target, files, force=force)  # the traces while figures are drawn
-        finally:
-            if pool is not None:
-                pool.shutdown(cancel_futures=True)
+        _note_compiling(executor, quiet)
+        outcome = run_vehicle(spec, config, drive_cycle, methods, executor.value)
+        written = write_folder(target, files := run_folder_files(outcome, plots=not no_plots), force=force)
     except EvsimError as exc:
         _fail(str(exc), exc.exit_code)
     _note_written(target, written, quiet)
@@ -236,7 +230,7 @@ def batch(
     jobs: Annotated[
         int,
         typer.Option(
-            "--jobs", "-j", min=1, metavar="N", help="Processes for independent cycles (default: one per core)."
+            "--jobs", "-j", min=1, metavar="N", help="Processes writing run folders (default: one per core)."
         ),
     ] = os.cpu_count() or 1,
     force: ForceOption = False,
@@ -251,7 +245,8 @@ def batch(
     plus OUT/summary.md, OUT/summary.csv and OUT/batch.json (what 'evsim diff' reads).
 
     Every input is validated before anything is simulated. Configs sharing a cycle run through the
-    engines together; cycles run in parallel processes. Exit 1 if some run is not a valid cycle
+    engines together; the run folders (traces, reports, figures) are written by parallel processes
+    meanwhile. Exit 1 if some run is not a valid cycle
     result (unless --allow-invalid), 2 on bad input.
     """
     methods = method.engines
@@ -264,7 +259,8 @@ def batch(
             _say_repairs(cycle)
         with staged_folder(out, force) as (staging, written), _progress_bar(len(plans), quiet) as advance:
             _note_compiling(executor, quiet)
-            documents = run_batch(plans, methods, staging, jobs, advance, plots=not no_plots, executor=executor.value)
+            runs = simulate_batch(plans, methods, executor.value)
+            documents = write_batch(staging, plans, runs, plots=not no_plots, jobs=jobs, progress=advance)
             write_files(staging, batch_files(documents, plots=not no_plots))
     except EvsimError as exc:
         _fail(str(exc), exc.exit_code)
@@ -360,32 +356,21 @@ def sweep(
             staged_folder(target_out, force) as (staging, written),
             _progress_bar(chunk_count(plan), quiet) as advance,
         ):
-            pool = drawing_pool(import_matplotlib=not no_plots)  # it imports matplotlib meanwhile
-            try:
-                notice = (lambda text: None) if quiet else (lambda text: typer.echo(f"evsim: note: {text}", err=True))
-                done = run_sweep(
-                    plan,
-                    staging,
-                    traces,
-                    advance,
-                    plots=not no_plots,
-                    pool=pool,
-                    notice=notice,
-                    executor=executor.value,
-                )
-                write_files(staging, done["files"])
-            finally:
-                if pool is not None:
-                    pool.shutdown(cancel_futures=True)
+            variants = sweep_variants(plan)
+            if variants.valid.any():
+                _note_compiling(executor, quiet)
+            chunks = sweep_chunks(plan, variants, traces, executor.value)
+            write_sweep(staging, plan, variants, chunks, plots=not no_plots, progress=advance)
     except EvsimError as exc:
         _fail(str(exc), exc.exit_code)
     _note_written(target_out, written, quiet)
-    for index, reason in done["problems"][:10]:
+    for index, reason in variants.problems[:10]:
         typer.echo(f"evsim: variant {index} is invalid and was not simulated: {reason}", err=True)
-    if len(done["problems"]) > 10:
-        typer.echo(f"evsim: ... and {len(done['problems']) - 10} more invalid variants (see sweep.md)", err=True)
+    if len(variants.problems) > 10:
+        typer.echo(f"evsim: ... and {len(variants.problems) - 10} more invalid variants (see sweep.md)", err=True)
     if not quiet:
-        typer.echo(f"{done['valid']} of {done['count']} variants simulated; wrote {target_out}/ (sweep.csv, sweep.md)")
+        simulated = int(variants.valid.sum())
+        typer.echo(f"{simulated} of {variants.count} variants simulated; wrote {target_out}/ (sweep.csv, sweep.md)")
 
 
 class DiffFormat(StrEnum):
@@ -550,7 +535,7 @@ def run_cli(argv: list[str] | None = None) -> int:
 
 
 def main() -> None:
-    """Console-script entry point."""
+    """The command line of this process (the console script is ``evcli.main``, which comes here)."""
     interrupts.install()
     code = run_cli()
     interrupts.ignore()  # the command is done: an interrupt now would only spoil its exit code

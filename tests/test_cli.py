@@ -84,9 +84,8 @@ def test_bundled_configs_and_cycles_are_found_from_any_folder(tmp_path):
 
 
 def test_the_console_script_draws_the_same_figures_and_fails_cleanly(tmp_path):
-    """`python -m evcli` (the evsim script: its drawing process forked before the CLI's imports)
-    writes the figures an in-process run writes, byte for byte; on bad input that process is
-    ended and the error is the usual one line, exit 2."""
+    """`python -m evcli` (what the evsim script runs) writes the figures an in-process run writes,
+    byte for byte; on bad input the error is the usual one line, exit 2."""
     env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])}
     args = ["run", str(FOCUS_YAML), "--cycle", "ece15"]
     done = subprocess.run(
@@ -106,14 +105,6 @@ def test_the_console_script_draws_the_same_figures_and_fails_cleanly(tmp_path):
         timeout=60,
     )
     assert bad.returncode == 2 and bad.stderr.startswith("evsim: error:") and len(bad.stderr.splitlines()) == 1
-
-
-def test_only_a_run_with_figures_forks_the_drawing_process_early():
-    from evcli.launch import draws_figures
-
-    assert draws_figures(["run", "focus", "--cycle", "udds"])
-    for args in ([], ["run", "focus", "--no-plots"], ["run", "--help"], ["sweep", "focus"], ["validate", "x"]):
-        assert not draws_figures(args), args
 
 
 def test_help_explains_every_command_without_python_types():

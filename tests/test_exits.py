@@ -158,24 +158,24 @@ import os, signal, sys
 phase, argv = sys.argv[1], sys.argv[2:]
 
 def signalled(function):  # the signal just after the function (set-ups) or as it starts (work)
-    after = phase in ("first line", "drawing process forked")
+    after = phase == "first line"
     def wrapper(*args, **kwargs):
         result = function(*args, **kwargs) if after else None
-        os.killpg(0, signal.SIGTERM)  # the group: this process, its workers, the drawing process
+        os.killpg(0, signal.SIGTERM)  # the group: this process and its workers
         return result if after else function(*args, **kwargs)
     return wrapper
 
-import evcli.drawing, evcli.engine.simulation, evcli.interrupts, evcli.outputs.folders, evcli.studies.run
+import evcli.engine.simulation, evcli.interrupts, evcli.outputs.figures, evcli.outputs.folders, evcli.studies.run
 target = {
     "first line": (evcli.interrupts, "install"),
-    "drawing process forked": (evcli.drawing, "start_early"),
+    "drawing figures": (evcli.outputs.figures, "run_figures"),
     "simulating": (evcli.studies.run, "run_vehicle"),
     "simulating a sweep": (evcli.engine.simulation, "simulate"),
     "writing": (evcli.outputs.folders, "write_files"),
 }[phase]
 setattr(target[0], target[1], signalled(getattr(*target)))
 sys.argv = ["evsim", *argv]
-from evcli.launch import main
+from evcli import main
 main()
 """
 
@@ -217,12 +217,11 @@ def _sigterm_in(phase: str, *argv) -> subprocess.CompletedProcess:
     return subprocess.CompletedProcess(child.args, child.returncode, "", stderr)
 
 
-@pytest.mark.parametrize("phase", ["first line", "drawing process forked", "simulating", "writing"])
+@pytest.mark.parametrize("phase", ["first line", "simulating", "drawing figures", "writing"])
 def test_sigterm_in_any_phase_of_a_run_ends_it_cleanly(tmp_path, phase):
-    """Rows 14 and 17: SIGTERM to the process group at evsim's first line, just after the early
-    drawing process is forked, while simulating, while writing: exit 130 with one line; no
-    traceback, no process left (the drawing process included), no folder made for --out, no
-    hidden staging folder."""
+    """Rows 14 and 17: SIGTERM to the process group at evsim's first line, while simulating, while
+    drawing the figures, while writing: exit 130 with one line; no traceback, no process left, no
+    folder made for --out, no hidden staging folder."""
     out = tmp_path / "deep" / "er" / "out"
     done = _sigterm_in(phase, "run", FOCUS_YAML, "--cycle", "udds", "--out", out)
     assert done.returncode == 130, (phase, done.stderr)
@@ -231,8 +230,8 @@ def test_sigterm_in_any_phase_of_a_run_ends_it_cleanly(tmp_path, phase):
 
 
 def test_sigterm_to_a_sweep_s_process_group_is_one_line(tmp_path):
-    """Row 16: SIGTERM to the process group while the sweep simulates (its drawing process is up):
-    the workers end quietly, the main process says it was interrupted, nothing is left."""
+    """Row 16: SIGTERM to the process group while the sweep simulates (its threads at work): the
+    main process says it was interrupted, nothing is left."""
     out = tmp_path / "out"
     done = _sigterm_in("simulating a sweep", *focus_sweep("body.mass_kg=1500:1900:3"), "--out", out)
     assert done.returncode == 130 and done.stderr == "evsim: interrupted; no results were written\n", done.stderr

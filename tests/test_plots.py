@@ -72,27 +72,6 @@ def test_batch_and_sweep_figures(tmp_path):
         assert f"]({name})" in (sweep / "sweep.md").read_text()
 
 
-def test_a_reused_figure_draws_the_same_png_as_a_new_one(focus):
-    """Figures are drawn into the last figure of their layout (its axes and ticks kept): every
-    run figure drawn after all the others equals the one drawn into a new figure, byte for byte."""
-    from evcli.drawing import draw
-    from evcli.inputs.cycles import resolve_cycle
-    from evcli.outputs import figures as plots
-    from evcli.studies.run import run_vehicle
-
-    outcome = run_vehicle(focus, "focus", resolve_cycle("ece15"), ("backward", "forward"))
-    jobs = plots.run_figure_jobs(outcome)
-    new = {}
-    for name, job in jobs.items():
-        plots._REUSABLE.clear()
-        new[name] = draw(job)
-    for _ in range(2):  # the second time round, each into a figure that held another
-        reused = {name: draw(job) for name, job in reversed(list(jobs.items()))}
-    assert len(plots._REUSABLE) == 3  # one-panel, two-panel, the motor map's height
-    for name in jobs:
-        assert reused[name] == new[name], name
-
-
 def test_the_energy_figure_s_parts_add_up_to_the_battery_s_net_energy(focus):
     """The waterfall stacks the ledger's parts from the wheels to the battery: their sum is the
     battery's net energy (its SOC drop) to within the ledger's residual, for both methods."""

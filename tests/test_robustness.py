@@ -227,7 +227,7 @@ def _interrupted_run(signal_line: str, *args: str, **popen) -> subprocess.Popen:
         "    return outcome\n"
         "cli.run_vehicle = run_vehicle\n"
         "import sys; sys.argv = ['evsim', *sys.argv[1:]]\n"
-        "from evcli.launch import main; main()\n"
+        "from evcli import main; main()\n"
     )
     env = {**os.environ, "PYTHONPATH": str(REPO)}
     command = [sys.executable, "-c", script, "run", str(FOCUS_YAML), "--cycle", "ece15", *args]
@@ -243,8 +243,8 @@ def test_sigterm_leaves_no_partial_output(tmp_path):
 
 
 def test_ctrl_c_during_a_run_with_figures_is_one_line_and_leaves_nothing(tmp_path):
-    """Ctrl-C reaches the whole process group: the drawing process ignores it and is ended by the
-    main one, which says so in one line (no traceback from either) and exits 130."""
+    """Ctrl-C reaches the whole process group: evsim says so in one line (no traceback) and
+    exits 130."""
     process = _interrupted_run(
         "os.killpg(os.getpgid(0), signal.SIGINT)", "--out", str(tmp_path / "out"), start_new_session=True
     )

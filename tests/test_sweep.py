@@ -128,30 +128,20 @@ def test_a_sweep_file_is_read_with_the_guarded_yaml_loader(tmp_path):
     assert not (tmp_path / "o").exists()
 
 
-def test_sweep_csv_shared_with_a_helper_process_is_the_same_file():
-    """sweep.csv formatted in pieces by this process and a pool's, whoever takes which, equals
-    the file formatted here alone; each invalid variant's reason lands on its own row."""
-    from evcli.drawing import drawing_pool
-    from evcli.studies.sweep import _sweep_csv
+def test_sweep_csv_has_a_row_per_variant_with_its_reason():
+    """sweep.csv: a row per variant in order; an invalid variant's reason (a comma in it, quoted)
+    in its own row, its metrics blank; a valid one's problem cell empty."""
+    from evcli.outputs.sweep_report import sweep_csv
+    from evcli.studies.sweep import SweepVariants
 
-    count = 1003  # pieces of uneven length
+    count = 1003
     rng = np.random.default_rng(1)
     table = {"body.mass_kg": rng.uniform(1400, 2000, count)}
     valid = rng.random(count) > 0.1
     problems = [(int(i), f"reason, {i}") for i in np.flatnonzero(~valid)]
     consumption = np.where(valid, rng.uniform(10, 20, count), np.nan)
     results = {"backward": {"consumption_kwh_per_100km": consumption}}
-    alone = _sweep_csv(table, valid, problems, results)
-    pool = drawing_pool(import_matplotlib=False)
-    if pool is None:
-        pytest.skip("no helper process on this platform")
-    # the pool's manager moves the first pieces into its call queue at once, where they can no longer
-    # be cancelled: the pool formats those, this process the rest
-    try:
-        shared = _sweep_csv(table, valid, problems, results, pool)
-    finally:
-        pool.shutdown()
-    assert shared == alone
+    alone = sweep_csv(SweepVariants(table, valid, problems), results)
     rows = list(csv.DictReader(alone.splitlines()))
     assert [int(r["variant"]) for r in rows] == list(range(count))
     for index, reason in problems:
@@ -162,14 +152,14 @@ def test_sweep_csv_shared_with_a_helper_process_is_the_same_file():
 def test_a_sweep_says_when_it_compiles_its_kernel(tmp_path, monkeypatch):
     """The first sweep after an install compiles the kernel (a few seconds): a note says so, and
     only then; the kernel is cached once it ran."""
-    from evcli.engine.executors import kernel_is_compiled
-    from evcli.studies import sweep
+    from evcli import cli
+    from evcli.engine.executors import COMPILE_NOTICE, kernel_is_compiled
 
     args = [*focus_sweep("body.mass_kg=1500,1700"), "--out"]
     assert invoke(*args, tmp_path / "a").exit_code == 0
     assert kernel_is_compiled()
     assert "compiling" not in invoke(*args, tmp_path / "b").stderr
-    monkeypatch.setattr(sweep, "kernel_is_compiled", lambda: False)
+    monkeypatch.setattr(cli, "kernel_is_compiled", lambda: False)
     first = invoke(*args, tmp_path / "c")
     assert first.exit_code == 0
-    assert first.stderr == f"evsim: note: {sweep.COMPILE_NOTICE}\n"
+    assert first.stderr == f"evsim: note: {COMPILE_NOTICE}\n"

@@ -22,6 +22,7 @@ from evcli.engine.totals import TOTALS
 from evcli.inputs.cycles import CycleGrid
 
 EXECUTORS = ("compiled", "numpy")
+COMPILE_NOTICE = "compiling the simulation kernel (once after an install or an update: a few seconds)"
 
 
 @dataclass(frozen=True)

@@ -29,7 +29,7 @@ from pydantic import (
     model_validator,
 )
 
-from evcli.errors import ConfigError
+from evcli.errors import ConfigError, SpecProblems
 from evcli.inputs.resources import CONTROL_CATEGORIES, read_input, short_repr
 
 
@@ -332,16 +332,6 @@ def _format_error(source: str, error: dict) -> str:
     got = error.get("input")
     shown = "" if isinstance(got, dict) else f" (got {short_repr(got)})"
     return f"{source}: {where}: {message}{shown}"
-
-
-class SpecProblems(ConfigError):
-    """A config with one or more problems: the message is the first (and how many more), and
-    ``problems`` holds every one, a line each (``evsim validate`` prints them all)."""
-
-    def __init__(self, problems: list[str]):
-        more = f" (and {len(problems) - 1} more problem{'s' if len(problems) > 2 else ''})" if len(problems) > 1 else ""
-        super().__init__(problems[0] + more)
-        self.problems = problems
 
 
 def spec_from_mapping(data: Any, source: str) -> VehicleSpec:

@@ -17,13 +17,9 @@ from pathlib import Path
 
 from tabulate import tabulate
 
-from evcli.errors import EvsimError
+from evcli.errors import DiffInputError
 from evcli.inputs.resources import printable
 from evcli.outputs.folders import BATCH_SCHEMA, RUN_SCHEMA, SWEEP_SCHEMA
-
-
-class DiffInputError(EvsimError):
-    """A diff input that is not evsim results, or results that cannot be compared."""
 
 
 @dataclass(frozen=True)

@@ -9,12 +9,10 @@ visible.
 from __future__ import annotations
 
 import io
-from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
 from evcli import units
-from evcli.drawing import draw, draw_on_two_cores, nth
 from evcli.engine.drive_quality import epa_band_mps
 from evcli.inputs.resources import printable
 
@@ -38,8 +36,6 @@ RUN_FIGURES = {
 }
 
 
-TWO_PANEL_FIGURES = ("pedals.png", "speed_power.png")
-
 
 def plain_text(text: str) -> str:
     """A user's text (a vehicle or cycle name) as matplotlib shows it literally: ``$`` would start
@@ -61,23 +57,9 @@ def _thin(*arrays: np.ndarray) -> list[np.ndarray]:
     return [a[::step] for a in arrays]
 
 
-_REUSABLE: dict[tuple[int, float], tuple] = {}  # this process's figures to draw the next one into
-
-
-def _figure(title: str, rows: int = 1, height_in: float | None = None, reuse: bool = True) -> tuple:
-    """A figure of ``rows`` axes sharing x, ``height_in`` high, titled; and its axes. With
-    ``reuse``, the last such figure this process drew, emptied of its data, labels and limits:
-    its axes and tick artists are kept, which saves about a third of a figure's cost, and the
-    PNG is the same byte for byte (tests/test_plots.py). A figure that sets its own ticks or
-    draws bars passes reuse=False."""
-    height = height_in or SIZE_IN[1]
-    if reuse and (rows, height) in _REUSABLE:
-        fig, axes = _REUSABLE[(rows, height)]
-        _empty(axes)
-    else:
-        fig, axes = _new_figure(rows, height)
-        if reuse:
-            _REUSABLE[(rows, height)] = fig, axes
+def _figure(title: str, rows: int = 1, height_in: float | None = None) -> tuple:
+    """A new figure of ``rows`` axes sharing x, ``height_in`` high, titled; and its axes."""
+    fig, axes = _new_figure(rows, height_in or SIZE_IN[1])
     fig.suptitle(title, fontsize=12)
     return fig, axes
 
@@ -99,30 +81,16 @@ def _new_figure(rows: int, height: float) -> tuple:
     return fig, axes
 
 
-def _empty(axes: list) -> None:
-    """Take a drawn figure's data, legends, labels and fixed limits off its axes."""
-    for ax in axes:
-        for artist in [*ax.lines, *ax.collections, *ax.patches, *ax.texts]:
-            artist.remove()
-        if ax.get_legend() is not None:
-            ax.get_legend().remove()
-        ax.set_xlabel("")
-        ax.set_ylabel("")
-        ax.set_autoscale_on(True)
-        ax.relim()
+def run_figures(outcome) -> dict[str, bytes]:
+    """The eight figures of a run (``RunOutcome``): name -> PNG bytes, drawn here."""
+    return {name: draw(job) for name, job in run_figure_jobs(outcome).items()}
 
 
-def run_figures(outcome, pool: ProcessPoolExecutor | None = None) -> dict:
-    """The eight figures of a run (``RunOutcome``), name -> PNG bytes; with a ``pool`` (see
-    :func:`evcli.drawing.drawing_pool`), name -> Future of the bytes, drawn while the caller
-    writes its other files. The bytes are the same either way."""
-    jobs = run_figure_jobs(outcome)
-    if pool is None:
-        return {name: draw(job) for name, job in jobs.items()}
-    # the two-panel figures cost most: one to each process, the rest dealt alternately
-    order = sorted(jobs, key=lambda name: name not in TWO_PANEL_FIGURES)
-    drawn = pool.submit(draw_on_two_cores, [jobs[name] for name in order])
-    return {name: nth(drawn, order.index(name)) for name in jobs}
+def draw(job: tuple) -> bytes:
+    """A figure's PNG bytes from its job, (drawing function, *its arguments): plain arrays and
+    numbers, so that `evsim batch` can hand jobs to its worker processes."""
+    function, *args = job
+    return function(*args)
 
 
 def run_figure_jobs(outcome) -> dict[str, tuple]:
@@ -267,7 +235,7 @@ ENERGY_PARTS = [
 def _energy(summaries: dict, label: str) -> bytes:
     """A waterfall per method: each part of the ledger stacked on the ones before it, ending in the
     battery's net energy; the ledger's residual beside the legend."""
-    fig, (ax,) = _figure(f"Where the battery's net energy went: {label}", reuse=False)
+    fig, (ax,) = _figure(f"Where the battery's net energy went: {label}")
     methods = list(summaries)
     names = [name for _, name in ENERGY_PARTS] + ["battery net (SOC drop)"]
     x = np.arange(len(names))
@@ -317,7 +285,7 @@ def batch_figure(documents: list[dict]) -> bytes:
     vehicles = list(dict.fromkeys(d["vehicle"]["name"] for d in documents))
     cycles = list(dict.fromkeys(d["cycle"]["name"] for d in documents))
     methods = list(documents[0]["methods"])
-    fig, (ax,) = _figure("Consumption by vehicle and cycle", height_in=4.8, reuse=False)
+    fig, (ax,) = _figure("Consumption by vehicle and cycle", height_in=4.8)
     x = np.arange(len(cycles))
     slots = len(vehicles) * len(methods)
     width = 0.8 / slots
@@ -372,11 +340,9 @@ def axis_label(path: str) -> str:
     return f"{section.replace('_', ' ')}: {text}" if section else text
 
 
-def sweep_figures(
-    table: dict[str, np.ndarray], valid: np.ndarray, results: dict, pool: ProcessPoolExecutor | None = None
-) -> dict:
+def sweep_figures(table: dict[str, np.ndarray], valid: np.ndarray, results: dict) -> dict[str, bytes]:
     """Consumption and range against each varied parameter, one figure per parameter, name -> PNG
-    bytes (with a ``pool``, name -> Future of them). A large sweep is drawn from a seeded random
+    bytes. A large sweep is drawn from a seeded random
     sample of MAX_SWEEP_POINTS valid variants (the same variants in every figure): more dots add
     no information at this size and cost seconds."""
     shown = np.flatnonzero(valid)
@@ -392,10 +358,7 @@ def sweep_figures(
         },
         note,
     )
-    if pool is None:
-        return dict(zip(names, _sweep_pngs(*sample), strict=True))
-    drawn = pool.submit(_sweep_pngs, *sample)
-    return {name: nth(drawn, i) for i, name in enumerate(names)}
+    return dict(zip(names, _sweep_pngs(*sample), strict=True))
 
 
 def _sweep_pngs(table: dict[str, np.ndarray], results: dict, note: str) -> list[bytes]:

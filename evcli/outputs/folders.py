@@ -17,7 +17,6 @@ import re
 import shutil
 import tempfile
 from collections.abc import Iterator
-from concurrent.futures import Future
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -66,12 +65,9 @@ def _umask() -> int:
 
 
 def write_files(folder: Path, files: dict) -> None:
-    """Write ``files`` into an existing folder, each flushed to disk. A value is text, bytes, a
-    function that writes into the open text file (for contents too large to hold in memory), or a
-    Future of text or bytes (drawn elsewhere meanwhile: files are written in order)."""
+    """Write ``files`` into an existing folder, each flushed to disk. A value is text, bytes, or a
+    function that writes into the open text file (for contents too large to hold in memory)."""
     for name, content in files.items():
-        if isinstance(content, Future):
-            content = content.result()
         text = {} if isinstance(content, bytes) else {"encoding": "utf-8", "newline": "\n"}
         with open(folder / name, "w" if text else "wb", **text) as f:
             if callable(content):

@@ -149,15 +149,14 @@ def summary_document(outcome: RunOutcome) -> dict:
     }
 
 
-def run_folder_files(outcome: RunOutcome, plots: bool = True, pool=None) -> dict:
+def run_folder_files(outcome: RunOutcome, plots: bool = True) -> dict:
     """Every file of a run folder: <method>.csv (written when the folder is, straight to disk),
-    report.md, summary.json and (``plots``) the figures, which report.md embeds (drawn in
-    ``pool`` if given)."""
+    report.md, summary.json and (``plots``) the figures, which report.md embeds."""
     figures = {}
     if plots:
-        from evcli.outputs.figures import run_figures
+        from evcli.outputs.figures import run_figures  # matplotlib: only a run that draws pays for it
 
-        figures = run_figures(outcome, pool)
+        figures = run_figures(outcome)
     return {**run_folder_text_files(outcome, list(figures)), **figures}
 
 

@@ -11,35 +11,24 @@ only summaries are kept (full traces only when asked for).
 
 from __future__ import annotations
 
-import csv
 import difflib
-import io
 import itertools
-import json
 import math
-from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 from pydantic import BaseModel, ValidationError
-from tabulate import tabulate
 
-from evcli import __version__
 from evcli.engine.assembly import driver_records, spec_columns, spec_kinds, vehicle_records
-from evcli.engine.executors import kernel_is_compiled
 from evcli.engine.simulation import DEFAULT_EXECUTOR, cycle_grid, simulate
-from evcli.engine.validity import REASONS, invalid_because, is_valid
-from evcli.errors import CycleError, EvsimError
+from evcli.engine.validity import is_valid
+from evcli.errors import CycleError, SweepError
 from evcli.inputs.cycles import DriveCycle, finite_number, resolve_cycle
-from evcli.inputs.resources import config_path, printable, readable, short_repr
+from evcli.inputs.resources import config_path, readable, short_repr
 from evcli.inputs.spec import VehicleSpec, _format_error, flatten_spec, load_spec
-from evcli.outputs.folders import SWEEP_SCHEMA
-from evcli.outputs.run_report import trace_csv
 
 MAX_SWEEP_VARIANTS = 10_000_000  # a limit on the work (and the table's memory) one sweep may ask for
-COMPILE_NOTICE = "compiling the simulation kernel (once after an install or an update: a few seconds)"
 # variants per engine call: bounds the memory (summaries only: a few hundred bytes a variant)
 CHUNK_VEHICLES = {"forward": 2_048, "backward": 20_480}
 KEY_METRICS = [
@@ -54,10 +43,6 @@ KEY_METRICS = [
     "friction_brake_kwh",
     "speed_rms_error_kmh",
 ]
-
-
-class SweepError(EvsimError):
-    """A sweep that cannot be set up (bad --vary, bad sweep file)."""
 
 
 @dataclass(frozen=True)
@@ -259,73 +244,91 @@ def make_plan(
     return SweepPlan(readable(config_label), spec, cycle, tuple(methods), varies, samples, seed)
 
 
-def run_sweep(
-    plan: SweepPlan,
-    staging: Path,
-    keep_traces: bool,
-    progress: Callable[[int], None] = lambda done: None,
-    plots: bool = True,
-    pool: ProcessPoolExecutor | None = None,
-    notice: Callable[[str], None] = lambda text: None,
-    executor: str = DEFAULT_EXECUTOR,
-) -> dict:
-    """Simulate every valid variant in chunks; write sweep.csv, sweep.md, sweep.json (and traces).
-    With a ``pool`` (``drawing.drawing_pool``), the figures are drawn there and sweep.csv is
-    formatted there and here at once. ``notice`` is told of a wait the user should know about."""
+@dataclass(frozen=True)
+class SweepVariants:
+    """A sweep's variants: the value of each varied path per variant, which have a valid config,
+    and why the others do not (variant index, reason)."""
+
+    table: dict[str, np.ndarray]
+    valid: np.ndarray
+    problems: list[tuple[int, str]]
+
+    @property
+    def count(self) -> int:
+        return len(self.valid)
+
+
+@dataclass(frozen=True)
+class SweepChunk:
+    """One engine call of a sweep: a method's summaries of some valid variants (and their traces,
+    when kept), in the order of ``variants``."""
+
+    method: str
+    variants: np.ndarray
+    summary: dict[str, np.ndarray]
+    traces: list[dict[str, np.ndarray]] | None
+
+
+def sweep_variants(plan: SweepPlan) -> SweepVariants:
+    """Every variant of the plan, validated like a config."""
     table = variant_table(plan.varies, plan.samples, plan.seed)
-    count = len(next(iter(table.values())))
     valid, problems = validate_variants(plan.spec, table)
+    return SweepVariants(table, valid, problems)
+
+
+def sweep_chunks(plan: SweepPlan, variants: SweepVariants, keep_traces: bool, executor: str = DEFAULT_EXECUTOR):
+    """Simulate the valid variants, method by method, CHUNK_VEHICLES at a time: yields a
+    :class:`SweepChunk` an engine call, so that whoever writes the results holds one chunk's
+    traces at a time."""
     base = spec_columns([plan.spec])
-    good = np.flatnonzero(valid)
-    results: dict[str, dict[str, np.ndarray]] = {}
+    good = np.flatnonzero(variants.valid)
     kinds = spec_kinds(plan.spec)
-    if keep_traces:
-        (staging / "traces").mkdir()
-    if len(good) and executor == "compiled" and not kernel_is_compiled():
-        notice(COMPILE_NOTICE)
     for method in plan.methods:
         chunk = CHUNK_VEHICLES[method]
-        parts: list[dict[str, np.ndarray]] = []
         for first in range(0, len(good), chunk):
             index = good[first : first + chunk]
             columns = {k: np.repeat(v, len(index)) for k, v in base.items()}
-            columns.update({p: table[p][index] for p in table})
-            steps = np.unique(columns["simulation.time_step_s"])
+            columns.update({p: variants.table[p][index] for p in variants.table})
             summary: dict[str, np.ndarray] = {}
-            for dt in steps:  # one loop per time step (a swept step runs as separate loops)
+            traces: list = [None] * len(index) if keep_traces else None
+            for dt in np.unique(columns["simulation.time_step_s"]):  # a swept step runs as separate loops
                 mine = columns["simulation.time_step_s"] == dt
                 sub = {k: v[mine] for k, v in columns.items()}
                 vehicle, driver = vehicle_records(sub, kinds), driver_records(sub, kinds)
                 grid = cycle_grid(method, plan.cycle, float(dt))
                 result = simulate(method, vehicle, driver, grid, keep_traces, executor)
-                figures = result.summary
-                for key, values in figures.items():
+                for key, values in result.summary.items():
                     summary.setdefault(key, np.full(len(index), np.nan))[mine] = values
                 if keep_traces:
-                    for j, variant in enumerate(index[mine]):
-                        (staging / "traces" / f"{method}-{variant}.csv").write_text(trace_csv(result.trace_of(j)))
-            parts.append(summary)
-            progress(1)
-        metrics = parts[0].keys() if parts else []
-        results[method] = {
-            key: _scatter(count, good, np.concatenate([p[key] for p in parts]) if parts else np.array([]))
-            for key in metrics
-        }
-        if parts:  # the method's result validity (engine.validity): 1 valid, 0 not, blank not simulated
-            simulated = {key: values[good] for key, values in results[method].items()}
-            results[method]["valid"] = _scatter(count, good, is_valid(method, simulated).astype(float))
-    figures = {}
-    if plots and valid.any():
-        from evcli.outputs.figures import sweep_figures
+                    for j, position in enumerate(np.flatnonzero(mine)):
+                        traces[position] = result.trace_of(j)
+            yield SweepChunk(method, index, summary, traces)
 
-        figures = sweep_figures(table, valid, results, pool)
-    files = {
-        **figures,
-        "sweep.csv": _sweep_csv(table, valid, problems, results, pool),
-        "sweep.md": _sweep_markdown(plan, table, valid, problems, results, list(figures)),
-        "sweep.json": json.dumps(_sweep_meta(plan, count, valid), indent=2) + "\n",
-    }
-    return {"files": files, "count": count, "valid": int(valid.sum()), "problems": problems}
+
+class SweepResults:
+    """A sweep's results gathered chunk by chunk: per method, each metric per variant (NaN where
+    a variant was not simulated), and ``valid`` (1 a valid result, 0 not, NaN not simulated)."""
+
+    def __init__(self, plan: SweepPlan, variants: SweepVariants):
+        self._variants = variants
+        self._parts: dict[str, list[SweepChunk]] = {method: [] for method in plan.methods}
+
+    def add(self, chunk: SweepChunk) -> None:
+        self._parts[chunk.method].append(chunk)
+
+    def by_method(self) -> dict[str, dict[str, np.ndarray]]:
+        count, results = self._variants.count, {}
+        for method, parts in self._parts.items():
+            if not parts:
+                results[method] = {}
+                continue
+            index = np.concatenate([p.variants for p in parts])
+            results[method] = {
+                key: _scatter(count, index, np.concatenate([p.summary[key] for p in parts])) for key in parts[0].summary
+            }
+            simulated = {key: values[index] for key, values in results[method].items()}
+            results[method]["valid"] = _scatter(count, index, is_valid(method, simulated).astype(float))
+        return results
 
 
 def variant_count(plan: SweepPlan) -> int:
@@ -336,7 +339,7 @@ def variant_count(plan: SweepPlan) -> int:
 
 
 def chunk_count(plan: SweepPlan) -> int:
-    """How many engine calls a sweep makes at most (for the progress bar)."""
+    """How many engine calls (chunks) a sweep makes at most (for the progress bar)."""
     return sum(-(-variant_count(plan) // CHUNK_VEHICLES[m]) for m in plan.methods)
 
 
@@ -344,180 +347,6 @@ def _scatter(count: int, index: np.ndarray, values: np.ndarray) -> np.ndarray:
     out = np.full(count, np.nan)
     out[index] = values
     return out
-
-
-def _sweep_meta(plan: SweepPlan, count: int, valid: np.ndarray) -> dict:
-    return {
-        "schema": SWEEP_SCHEMA,
-        "evsim_version": __version__,
-        "config": plan.config_label,
-        "config_sha256": plan.spec.content_hash(),
-        "cycle": plan.cycle.name,
-        "cycle_sha256": plan.cycle.content_hash(),
-        "methods": list(plan.methods),
-        "vary": {v.path: [float(x) for x in v.values] for v in plan.varies},
-        "samples": plan.samples,
-        "seed": plan.seed if plan.samples is not None else None,
-        "variants": count,
-        "valid": int(valid.sum()),
-    }
-
-
-CSV_PIECES = 16  # sweep.csv is formatted in pieces, shared between this process and a pool's
-
-
-def _sweep_csv(table, valid, problems, results, pool: ProcessPoolExecutor | None = None) -> str:
-    """One row per variant: index, validity, varied values, every metric (blank where undefined).
-    With a ``pool``, its process formats pieces from the first on and this one from the last
-    back, until they meet: the rows are the same, in the same order, however the work was shared."""
-    metric_names = [(m, k) for m, r in results.items() for k in r]
-    header = ["variant", "valid", *table, *(f"{m}.{k}" for m, k in metric_names), "problem"]
-    numbers = np.column_stack(
-        [np.arange(len(valid)), valid.astype(int), *table.values(), *(results[m][k] for m, k in metric_names)]
-    )
-    reasons = dict(problems)
-    bounds = np.linspace(0, len(numbers), CSV_PIECES + 1).astype(int)
-    pieces = [
-        (numbers[a:b], a, {i: r for i, r in reasons.items() if a <= i < b}) for a, b in itertools.pairwise(bounds)
-    ]
-    if pool is None:
-        rows = [_csv_rows(*piece) for piece in pieces]
-    else:
-        queued = [pool.submit(_csv_rows, *piece) for piece in pieces]
-        rows = [""] * len(pieces)
-        for i in reversed(range(len(pieces))):  # a piece the pool has not started is formatted here
-            rows[i] = _csv_rows(*pieces[i]) if queued[i].cancel() else queued[i].result()
-    out = io.StringIO()
-    csv.writer(out, lineterminator="\n").writerow(header)
-    out.writelines(rows)
-    return out.getvalue()
-
-
-def _csv_rows(numbers: np.ndarray, first: int, reasons: dict[int, str]) -> str:
-    """sweep.csv's rows for ``numbers``, whose first row is variant ``first``."""
-    body = io.StringIO()
-    # 10 significant digits: rounding below 5e-11 relative (a sweep of 100,000 variants writes
-    # 5 million numbers, and each digit costs formatting time)
-    np.savetxt(body, numbers, fmt=["%d", "%d", *["%.10g"] * (numbers.shape[1] - 2)], delimiter=",")
-    lines = body.getvalue().replace(",nan", ",").splitlines()  # undefined: a blank cell
-    problem = {i - first: _csv_cell(r) for i, r in reasons.items()}
-    return "".join(f"{line},{problem.get(i, '')}\n" for i, line in enumerate(lines))
-
-
-def _csv_cell(text: str) -> str:
-    """``text`` as one CSV cell, quoted where it needs to be."""
-    cell = io.StringIO()
-    csv.writer(cell, lineterminator="").writerow([text])
-    return cell.getvalue()
-
-
-def _sensitivity(x: np.ndarray, y: np.ndarray) -> tuple[float, float]:
-    """(slope dy/dx of a least-squares line, elasticity at the means: slope * mean x / mean y)."""
-    ok = np.isfinite(x) & np.isfinite(y)
-    x, y = x[ok], y[ok]
-    if len(x) < 2 or np.ptp(x) == 0:
-        return float("nan"), float("nan")
-    slope = float(np.polyfit(x, y, 1)[0])
-    if abs(slope * np.ptp(x)) <= 1e-12 * abs(float(y.mean())):  # no effect: what is left is rounding
-        slope = 0.0
-    return slope, slope * float(x.mean()) / float(y.mean()) if y.mean() else float("nan")
-
-
-def _fmt(value: float, digits: int = 4) -> str:
-    return "n/a" if not np.isfinite(value) else f"{value:.{digits}g}"
-
-
-def valid_results(valid: np.ndarray, results: dict) -> dict[str, np.ndarray]:
-    """Per method, which variants have a valid config *and* a valid result (``engine.validity``)."""
-    return {method: valid & (r["valid"] == 1.0) if "valid" in r else valid.copy() for method, r in results.items()}
-
-
-def _exclusions(method: str, simulated: np.ndarray, r: dict) -> str:
-    """'N of M simulated variants are valid results; k reached the SOC floor, ...'."""
-    summary = {key: values[simulated] for key, values in r.items()}
-    reasons = invalid_because(method, summary)
-    valid_count = int(np.sum(r["valid"][simulated] == 1.0))
-    left_out = [f"{int(mask.sum())} {REASONS[name]}" for name, mask in reasons.items() if mask.any()]
-    text = f"{valid_count} of {int(simulated.sum())} simulated variants are valid {method} results"
-    return text + (f"; left out of the statistics and figures: {', '.join(left_out)}." if left_out else ".")
-
-
-def _sweep_markdown(plan, table, valid, problems, results, figures=()) -> str:
-    count = len(valid)
-    lines = [
-        f"# evsim sweep: {plan.spec.name} on {printable(plan.cycle.name)}",
-        "",
-        f"evsim {__version__}; config `{plan.config_label}`; {count} variants "
-        + ("(Cartesian product)" if plan.samples is None else f"(Latin hypercube, seed {plan.seed})")
-        + f", {int(valid.sum())} with a valid config, simulated; methods: {', '.join(plan.methods)}.",
-        "",
-        "Varied: " + "; ".join(f"`{v.path}` in [{v.low:g}, {v.high:g}]" for v in plan.varies),
-        "",
-    ]
-    for method, usable in valid_results(valid, results).items():
-        r = results[method]
-        if not r:  # no variant had a valid config: nothing was simulated
-            lines += [f"No {method} variant was simulated: every one has an invalid config (below).", ""]
-            continue
-        lines += [_exclusions(method, valid, r), ""] if "valid" in r else []
-        rows = []
-        for key in KEY_METRICS:
-            values = r[key][usable]
-            values = values[np.isfinite(values)]
-            if values.size:
-                rows.append([key, _fmt(values.min()), _fmt(np.median(values)), _fmt(values.max()), _fmt(values.std())])
-        lines += [
-            f"## {method}: spread over the valid results",
-            "",
-            tabulate(rows, headers=["metric", "min", "median", "max", "std"], tablefmt="github", disable_numparse=True),
-            "",
-        ]
-        consumption = r["consumption_kwh_per_100km"]
-        order = [i for i in np.argsort(consumption) if usable[i] and np.isfinite(consumption[i])]
-        if order:
-            picks = [("best", order[0]), ("worst", order[-1])]
-            rows = [
-                [label, i, *(f"{table[p][i]:g}" for p in table), _fmt(consumption[i]), _fmt(r["range_km"][i])]
-                for label, i in picks
-            ]
-            lines += [
-                f"### {method}: best and worst consumption",
-                "",
-                tabulate(
-                    rows,
-                    headers=["", "variant", *table, "kWh/100 km", "range km"],
-                    tablefmt="github",
-                    disable_numparse=True,
-                ),
-                "",
-            ]
-        rows = []
-        for path in table:
-            s_c, e_c = _sensitivity(table[path][usable], consumption[usable])
-            s_r, e_r = _sensitivity(table[path][usable], r["range_km"][usable])
-            rows.append([path, _fmt(s_c), _fmt(e_c, 3), _fmt(s_r), _fmt(e_r, 3)])
-        lines += [
-            f"### {method}: sensitivity (least-squares slope; elasticity = % change per % change)",
-            "",
-            tabulate(
-                rows,
-                headers=["parameter", "d consumption / d x", "elasticity", "d range / d x", "elasticity"],
-                tablefmt="github",
-                disable_numparse=True,
-            ),
-            "",
-        ]
-    if problems:
-        lines += ["## Invalid variants (not simulated)", ""]
-        for index, reason in problems[:50]:
-            values = ", ".join(f"{p}={table[p][index]:g}" for p in table)
-            lines.append(f"- variant {index} ({values}): {reason}")
-        if len(problems) > 50:
-            lines.append(f"- ... and {len(problems) - 50} more (all in sweep.csv)")
-        lines.append("")
-    for name in figures:
-        lines += [f"![Consumption and range]({name})", ""]
-    return "\n".join(lines)
 
 
 def trace_size_estimate_mb(plan: SweepPlan, variants: int) -> float:
