@@ -3,10 +3,10 @@ staging folders are removed on the way out, and the CLI says what was written); 
 forked (a batch's workers) leaves the interrupt to it, ignoring Ctrl-C and
 ending quietly at SIGTERM.
 
-The console script (``evcli.main``) installs this from its first line (:func:`install`). Around a fork and around the two
-renames that put a result in place, the interrupts are held (:func:`held`): a signal then waits
-until the block is done, instead of landing in a fork hook (where Python would print and drop the
-KeyboardInterrupt) or between the renames.
+The console script (``evcli.main``) installs this from its first line (:func:`install`). Around
+a fork and around the two renames that put a result in place, the interrupts are held
+(:func:`held`): a signal then waits until the block is done, instead of landing in a fork hook
+(where Python would print and drop the KeyboardInterrupt) or between the renames.
 """
 
 from __future__ import annotations
