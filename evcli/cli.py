@@ -229,9 +229,7 @@ def batch(
     ),
     jobs: Annotated[
         int,
-        typer.Option(
-            "--jobs", "-j", min=1, metavar="N", help="Processes writing run folders (default: one per core)."
-        ),
+        typer.Option("--jobs", "-j", min=1, metavar="N", help="Processes writing run folders (default: one per core)."),
     ] = os.cpu_count() or 1,
     force: ForceOption = False,
     allow_invalid: Annotated[

@@ -35,7 +35,6 @@ TABLE_COLUMNS = [
 ]
 
 
-
 def write_batch(
     staging: Path,
     plans: Sequence[PlannedRun],

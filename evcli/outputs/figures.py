@@ -36,7 +36,6 @@ RUN_FIGURES = {
 }
 
 
-
 def plain_text(text: str) -> str:
     """A user's text (a vehicle or cycle name) as matplotlib shows it literally: ``$`` would start
     mathtext, and a name like ``EV $\\foo$`` would crash the drawing."""

@@ -209,5 +209,3 @@ def sweep_markdown(plan: SweepPlan, variants: SweepVariants, results: dict, figu
     for name in figures:
         lines += [f"![Consumption and range]({name})", ""]
     return "\n".join(lines)
-
-

@@ -20,6 +20,7 @@ from evcli.studies.run import RunOutcome, run_vehicles
 
 DEFAULT_CYCLES = ("udds", "nedc", "wltp")
 
+
 @dataclass(frozen=True)
 class PlannedRun:
     """One config over one cycle, validated."""
