@@ -36,9 +36,14 @@ TIME = "/usr/bin/time"  # GNU time: a finished process's wall time and peak memo
 ENGINE_CALL = """
 import sys, time
 sys.path.insert(0, sys.argv[1])
-from evcli.inputs.cycles import resolve_cycle
-from evcli.engine.simulation import cycle_grid, simulate
-from evcli.inputs.spec import load_spec
+try:
+    from evcli.engine.simulation import cycle_grid, simulate
+    from evcli.inputs.cycles import resolve_cycle
+    from evcli.inputs.spec import load_spec
+except ImportError:  # before the layers were folders
+    from evcli.cycles import resolve_cycle
+    from evcli.engine.run import cycle_grid, simulate
+    from evcli.spec import load_spec
 spec = load_spec(sys.argv[1] + "/configs/focus.yaml")
 try:
     from evcli.engine.assembly import assemble
@@ -54,8 +59,9 @@ for method in ("backward", "forward"):
     grid = cycle_grid(method, resolve_cycle("udds"), dt)
     for executor in executors:
         call(method, grid, executor)
+        repeats = int(sys.argv[3]) if executor == "compiled" else 2  # numpy's forward call takes seconds
         best = min((lambda t: (call(method, grid, executor), time.perf_counter() - t)[1])(time.perf_counter())
-                   for _ in range(int(sys.argv[3])))
+                   for _ in range(repeats))
         print(f"{method} {executor} {best * 1e3:.2f}")
 """
 
