@@ -26,10 +26,9 @@ from evcli.errors import EvsimError, SweepError
 from evcli.inputs import resources
 from evcli.inputs.cycles import ALIASES, bundled_cycle_names, resolve_cycle
 from evcli.inputs.spec import flatten_spec, load_spec, plausibility_warnings, read_yaml, spec_from_mapping
-from evcli.outputs import folders as output
 from evcli.outputs.batch_report import batch_files, summary_table, write_batch
 from evcli.outputs.diff import diff_json, diff_markdown, diff_results, load_results
-from evcli.outputs.folders import check_writable, staged_folder, write_files, write_folder
+from evcli.outputs.folders import Outcome, check_writable, committed_folders, staged_folder, write_files, write_folder
 from evcli.outputs.run_report import fmt_figure, run_folder_files
 from evcli.outputs.sweep_report import write_sweep
 from evcli.studies.batch import DEFAULT_CYCLES, plan_batch, simulate_batch
@@ -109,7 +108,7 @@ def _say_repairs(cycle) -> None:
         typer.echo(f"evsim: note: {note}", err=True)
 
 
-def _note_written(folder: Path, outcome: output.Outcome, quiet: bool) -> None:
+def _note_written(folder: Path, outcome: Outcome, quiet: bool) -> None:
     """What writing ``folder`` did besides: the leftovers of a killed run removed, a result replaced."""
     for leftover in outcome.leftovers:
         typer.echo(f"evsim: note: removed {leftover}, left by an evsim stopped before it could clean up", err=True)
@@ -183,7 +182,8 @@ def run(
         check_writable(target)  # before the simulation, not after it
         _note_compiling(executor, quiet)
         outcome = run_vehicle(spec, config, drive_cycle, methods, executor.value)
-        written = write_folder(target, files := run_folder_files(outcome, plots=not no_plots), force=force)
+        files = run_folder_files(outcome, plots=not no_plots)
+        written = write_folder(target, files, force=force)
     except EvsimError as exc:
         _fail(str(exc), exc.exit_code)
     _note_written(target, written, quiet)
@@ -244,8 +244,8 @@ def batch(
 
     Every input is validated before anything is simulated. Configs sharing a cycle run through the
     engines together; the run folders (traces, reports, figures) are written by parallel processes
-    meanwhile. Exit 1 if some run is not a valid cycle
-    result (unless --allow-invalid), 2 on bad input.
+    meanwhile. Exit 1 if some run is not a valid cycle result (unless --allow-invalid), 2 on bad
+    input.
     """
     methods = method.engines
     names = [name.strip() for name in cycles.split(",") if name.strip()]
@@ -466,7 +466,7 @@ def cycles() -> None:
 
 
 def _interrupted(written_before: int) -> int:
-    written = output.committed_folders()[written_before:]  # by this command
+    written = committed_folders()[written_before:]  # by this command
     if written:
         typer.echo(f"evsim: interrupted after the results were written to {written[-1]}", err=True)
     else:
@@ -514,7 +514,7 @@ def _silence_stdout() -> None:
 
 def run_cli(argv: list[str] | None = None) -> int:
     """Run the command line ``argv`` (default: sys.argv[1:]); return its exit code."""
-    written_before = len(output.committed_folders())
+    written_before = len(committed_folders())
     try:
         code = app(args=argv, prog_name="evsim", standalone_mode=False)
         code = code if isinstance(code, int) else 0

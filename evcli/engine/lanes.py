@@ -24,8 +24,10 @@ from numba.extending import intrinsic
 from evcli.physics import jitable
 
 
-def _leaves(record) -> list:
-    return [leaf for field in record for leaf in (_leaves(field) if isinstance(field, tuple) else [field])]
+def _leaves(record, nested=lambda field: isinstance(field, tuple)) -> list:
+    """A record's fields in order, nested records flattened (``nested`` tells a record: a tuple
+    of values, or a numba record type when compiling)."""
+    return [leaf for field in record for leaf in (_leaves(field, nested) if nested(field) else [field])]
 
 
 def pack(records) -> np.ndarray:
@@ -73,7 +75,7 @@ def take(typingctx, block, j, like):
 
     def codegen(context, builder, signature, args):
         block_value, j_value, _ = args
-        rows = iter(range(len(_leaf_types(like))))
+        rows = iter(range(len(_leaves(like, _is_record))))
 
         def build(record_type):
             fields = [
@@ -120,7 +122,3 @@ def store(typingctx, array, index, values):
         return context.get_dummy_value()
 
     return types.none(array, index, values), codegen
-
-
-def _leaf_types(record_type) -> list:
-    return [leaf for field in record_type for leaf in (_leaf_types(field) if _is_record(field) else [field])]

@@ -22,7 +22,7 @@ import numpy as np
 
 from evcli import units
 from evcli.errors import CycleError
-from evcli.inputs.resources import bundled_dir, read_input
+from evcli.inputs.resources import bundled_dir, read_text
 
 SPEED_COLUMNS = {"speed_kmh": units.kmh_to_mps, "speed_mps": lambda v: v, "speed_mph": units.mph_to_mps}
 KNOWN_COLUMNS = ["time_s", *SPEED_COLUMNS, "grade_pct"]
@@ -146,11 +146,7 @@ def load_cycle_csv(path: Path | str, name: str | None = None) -> DriveCycle:
     steps and gaps are noted (the engines interpolate linearly onto their own grid).
     """
     path = Path(path)
-    raw = read_input(path, MAX_CYCLE_BYTES, "cycle CSV", CycleError)
-    try:
-        text = raw.decode("utf-8-sig")
-    except UnicodeDecodeError as exc:
-        raise CycleError(f"{path}: not UTF-8 text (byte {exc.start}); expected a CSV file") from None
+    text = read_text(path, MAX_CYCLE_BYTES, "cycle CSV", CycleError, encoding="utf-8-sig")
     if "\x00" in text:
         raise CycleError(f"{path}: contains NUL bytes; expected a CSV text file")
     try:

@@ -43,6 +43,16 @@ def read_input(path: Path, limit_bytes: int, kind: str, error: type[EvsimError])
     return data
 
 
+def read_text(path: Path, limit_bytes: int, kind: str, error: type[EvsimError], encoding: str = "utf-8") -> str:
+    """:func:`read_input`'s bytes as text (``encoding``: utf-8, or utf-8-sig to drop a byte-order
+    mark); a file that is not UTF-8 is ``error``, naming the first byte that is not."""
+    raw = read_input(path, limit_bytes, kind, error)
+    try:
+        return raw.decode(encoding)
+    except UnicodeDecodeError as exc:
+        raise error(f"{path}: not UTF-8 text (byte {exc.start}); expected a {kind} file") from None
+
+
 def readable(text: str) -> str:
     """A path or name as text that can be written anywhere: bytes of a file name that are not
     UTF-8 (Python carries them as lone surrogates) are shown as ``\\xff`` escapes."""

@@ -30,7 +30,7 @@ from pydantic import (
 )
 
 from evcli.errors import ConfigError, SpecProblems
-from evcli.inputs.resources import CONTROL_CATEGORIES, read_input, short_repr
+from evcli.inputs.resources import CONTROL_CATEGORIES, read_text, short_repr
 
 
 def _not_a_boolean(value: Any) -> Any:
@@ -444,11 +444,7 @@ def read_yaml(path: Path | str) -> Any:
     """Parse a YAML file evsim reads (a config or a sweep) with the guarded safe loader: size limit,
     no object-constructing tags, duplicate keys and alias bombs refused; errors are one line."""
     path = Path(path)
-    raw = read_input(path, MAX_CONFIG_BYTES, "YAML", ConfigError)
-    try:
-        text = raw.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise ConfigError(f"{path}: not UTF-8 text (byte {exc.start}); expected a YAML file") from None
+    text = read_text(path, MAX_CONFIG_BYTES, "YAML", ConfigError)
     try:
         return yaml.load(text, Loader=_UniqueKeyLoader)  # a SafeLoader subclass: no tag constructs an object
     except yaml.MarkedYAMLError as exc:

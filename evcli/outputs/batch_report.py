@@ -8,7 +8,7 @@ import csv
 import io
 import json
 from collections import deque
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from concurrent.futures import Future, ProcessPoolExecutor
 from pathlib import Path
 
@@ -46,29 +46,30 @@ def write_batch(
     """Write each run's folder into ``staging`` (``jobs`` > 1: in that many worker processes,
     at most two runs a worker waiting, so memory stays bounded) and return the runs' summary
     documents in the order of ``plans``. The batch's own files are :func:`batch_files`'s."""
-    documents: list[dict] = []
-    if jobs <= 1:
-        for plan, outcome in runs:
-            documents.append(_write_run(staging, plan, outcome, plots))
-            progress(1)
-    else:
-        _write_in_pool(staging, runs, plots, jobs, progress, documents)
+    written = _written_here(staging, runs, plots) if jobs <= 1 else _written_in_pool(staging, runs, plots, jobs)
+    documents = []
+    for document in written:
+        documents.append(document)
+        progress(1)
     order = {plan.folder: i for i, plan in enumerate(plans)}
     return sorted(documents, key=lambda d: order[d["folder"]])
 
 
-def _write_in_pool(staging, runs, plots, jobs, progress, documents: list[dict]) -> None:
+def _written_here(staging: Path, runs, plots: bool) -> Iterator[dict]:
+    for plan, outcome in runs:
+        yield _write_run(staging, plan, outcome, plots)
+
+
+def _written_in_pool(staging: Path, runs, plots: bool, jobs: int) -> Iterator[dict]:
     with ProcessPoolExecutor(max_workers=jobs, initializer=interrupts.worker_signals) as pool:
         pending: deque[Future] = deque()
         for plan, outcome in runs:
             if len(pending) >= 2 * jobs:
-                documents.append(pending.popleft().result())
-                progress(1)
+                yield pending.popleft().result()
             with interrupts.held():  # a submission may fork a worker: an interrupt waits for it
                 pending.append(pool.submit(_write_run, staging, plan, outcome, plots))
         while pending:
-            documents.append(pending.popleft().result())
-            progress(1)
+            yield pending.popleft().result()
 
 
 def _write_run(staging: Path, plan: PlannedRun, outcome: RunOutcome, plots: bool) -> dict:

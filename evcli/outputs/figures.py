@@ -81,35 +81,9 @@ def _new_figure(rows: int, height: float) -> tuple:
 
 
 def run_figures(outcome) -> dict[str, bytes]:
-    """The eight figures of a run (``RunOutcome``): name -> PNG bytes, drawn here."""
-    return {name: draw(job) for name, job in run_figure_jobs(outcome).items()}
-
-
-def draw(job: tuple) -> bytes:
-    """A figure's PNG bytes from its job, (drawing function, *its arguments): plain arrays and
-    numbers, so that `evsim batch` can hand jobs to its worker processes."""
-    function, *args = job
-    return function(*args)
-
-
-def run_figure_jobs(outcome) -> dict[str, tuple]:
-    """What each figure needs: plain arrays and numbers, cheap to hand to another process."""
-    needed = [
-        "time_s",
-        "target_speed_mps",
-        "speed_mps",
-        "accelerator_pos_frac",
-        "brake_pos_frac",
-        "soc_pct",
-        "battery_voltage_v",
-        "battery_current_a",
-        "battery_power_w",
-        "motor_speed_rad_s",
-        "motor_torque_nm",
-        "grade_pct",
-    ]
+    """The eight figures of a run (``RunOutcome``): name -> PNG bytes."""
     methods = sorted(outcome.results, key=lambda m: m != "forward")  # forward first, backward drawn over it
-    traces = {m: {k: outcome.trace(m)[k] for k in needed} for m in methods}
+    traces = {m: outcome.trace(m) for m in methods}
     label = plain_text(f"{outcome.spec.name} on {outcome.cycle.name}")
     invalid = [m for m in outcome.results if not outcome.method_valid(m)]
     if invalid:  # a figure of an invalid result says so in its title
@@ -120,21 +94,14 @@ def run_figure_jobs(outcome) -> dict[str, tuple]:
     summaries = {m: outcome.summary(m) for m in outcome.results}
     motor = (outcome.spec.motor.max_torque_nm, outcome.spec.motor.max_power_kw)
     return {
-        "speed.png": (_speed, traces[method], method, band, label),
-        "pedals.png": (_pedals, traces, label),
-        "soc.png": (_lines, traces, "soc_pct", 1.0, "SOC [%]", f"State of charge: {label}"),
-        "voltage.png": (_lines, traces, "battery_voltage_v", 1.0, "terminal voltage [V]", f"Battery voltage: {label}"),
-        "current.png": (
-            _lines,
-            traces,
-            "battery_current_a",
-            1.0,
-            "current [A] (+ discharge)",
-            f"Battery current: {label}",
-        ),
-        "speed_power.png": (_speed_power, traces, bool(outcome.cycle.has_grade), label),
-        "energy.png": (_energy, summaries, label),
-        "motor_map.png": (_motor_map, motor, traces, label),
+        "speed.png": _speed(traces[method], method, band, label),
+        "pedals.png": _pedals(traces, label),
+        "soc.png": _lines(traces, "soc_pct", "SOC [%]", f"State of charge: {label}"),
+        "voltage.png": _lines(traces, "battery_voltage_v", "terminal voltage [V]", f"Battery voltage: {label}"),
+        "current.png": _lines(traces, "battery_current_a", "current [A] (+ discharge)", f"Battery current: {label}"),
+        "speed_power.png": _speed_power(traces, bool(outcome.cycle.has_grade), label),
+        "energy.png": _energy(summaries, label),
+        "motor_map.png": _motor_map(motor, traces, label),
     }
 
 
@@ -180,10 +147,10 @@ def _pedals(traces, label: str) -> bytes:
     return _png(fig)
 
 
-def _lines(traces, column: str, scale: float, ylabel: str, title: str) -> bytes:
+def _lines(traces, column: str, ylabel: str, title: str) -> bytes:
     fig, (ax,) = _figure(title)
     for method, trace in traces.items():
-        t, y = _thin(trace["time_s"], trace[column] * scale)
+        t, y = _thin(trace["time_s"], trace[column])
         ax.plot(t, y, color=COLORS[method], **STYLES[method], label=method)
     ax.set_xlabel("time [s]")
     ax.set_ylabel(ylabel)

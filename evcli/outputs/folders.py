@@ -174,12 +174,15 @@ class Outcome:
 
 
 def _check_replaceable(target: Path, force: bool) -> None:
-    if any(target.iterdir()) and not is_evsim_folder(target) and not force:
+    if force:
+        return
+    evsim_results = is_evsim_folder(target)
+    if any(target.iterdir()) and not evsim_results:
         raise OutputError(
             f"{target}: folder exists and does not hold evsim results; "
             "pass --force to replace it, or choose another --out"
         )
-    foreign = foreign_files(target) if is_evsim_folder(target) and not force else []
+    foreign = foreign_files(target) if evsim_results else []
     if foreign:
         shown = ", ".join(foreign[:3]) + (f" and {len(foreign) - 3} more" if len(foreign) > 3 else "")
         raise OutputError(
@@ -240,8 +243,9 @@ def staged_folder(target: Path, force: bool = False) -> Iterator[tuple[Path, Out
         raise
 
 
-def write_folder(target: Path, files: dict[str, str | bytes], force: bool = False) -> Outcome:
-    """Write ``files`` (name -> text or bytes) as the folder ``target``, atomically."""
+def write_folder(target: Path, files: dict, force: bool = False) -> Outcome:
+    """Write ``files`` (name -> content, as :func:`write_files` takes it) as the folder ``target``,
+    atomically."""
     with staged_folder(target, force) as (staging, outcome):
         write_files(staging, files)
     return outcome

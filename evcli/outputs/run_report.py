@@ -157,16 +157,10 @@ def run_folder_files(outcome: RunOutcome, plots: bool = True) -> dict:
         from evcli.outputs.figures import run_figures  # matplotlib: only a run that draws pays for it
 
         figures = run_figures(outcome)
-    return {**run_folder_text_files(outcome, list(figures)), **figures}
-
-
-def run_folder_text_files(outcome: RunOutcome, figures: list[str] = ()) -> dict:
-    """A run folder's files but the figures: the traces, report.md (embedding ``figures``, PNG
-    names drawn beside it) and summary.json."""
     files: dict = {f"{m}.csv": partial(_write_trace_of, outcome, m) for m in outcome.results}
-    files["report.md"] = report_markdown(outcome, figures)
+    files["report.md"] = report_markdown(outcome, list(figures))
     files["summary.json"] = summary_json(outcome)
-    return files
+    return {**files, **figures}
 
 
 def _write_trace_of(outcome: RunOutcome, method: str, file) -> None:
