@@ -238,7 +238,7 @@ def make_plan(
     if len(set(paths)) != len(paths):
         raise SweepError(f"{source} {sorted(p for p in paths if paths.count(p) > 1)[0]}: given twice")
     check_samples_and_seed(samples, seed, "--samples/--seed")
-    count = samples if samples is not None else math.prod(len(v.values) for v in varies)
+    count = _variant_count(varies, samples)
     if count > MAX_SWEEP_VARIANTS:
         raise SweepError(f"the sweep has {count:,} variants; a sweep has at most {MAX_SWEEP_VARIANTS:,}")
     return SweepPlan(readable(config_label), spec, cycle, tuple(methods), varies, samples, seed)
@@ -311,10 +311,11 @@ class SweepResults:
 
     def __init__(self, plan: SweepPlan, variants: SweepVariants):
         self._variants = variants
-        self._parts: dict[str, list[SweepChunk]] = {method: [] for method in plan.methods}
+        # per method, each chunk's (variants, summary): its traces are not held
+        self._parts: dict[str, list[tuple[np.ndarray, dict]]] = {method: [] for method in plan.methods}
 
     def add(self, chunk: SweepChunk) -> None:
-        self._parts[chunk.method].append(chunk)
+        self._parts[chunk.method].append((chunk.variants, chunk.summary))
 
     def by_method(self) -> dict[str, dict[str, np.ndarray]]:
         count, results = self._variants.count, {}
@@ -322,9 +323,10 @@ class SweepResults:
             if not parts:
                 results[method] = {}
                 continue
-            index = np.concatenate([p.variants for p in parts])
+            index = np.concatenate([variants for variants, _ in parts])
             results[method] = {
-                key: _scatter(count, index, np.concatenate([p.summary[key] for p in parts])) for key in parts[0].summary
+                key: _scatter(count, index, np.concatenate([summary[key] for _, summary in parts]))
+                for key in parts[0][1]
             }
             simulated = {key: values[index] for key, values in results[method].items()}
             results[method]["valid"] = _scatter(count, index, is_valid(method, simulated).astype(float))
@@ -333,9 +335,11 @@ class SweepResults:
 
 def variant_count(plan: SweepPlan) -> int:
     """How many variants a sweep has (valid or not)."""
-    if plan.samples is not None:
-        return plan.samples
-    return int(np.prod([len(v.values) for v in plan.varies]))
+    return _variant_count(plan.varies, plan.samples)
+
+
+def _variant_count(varies: list[Vary], samples: int | None) -> int:
+    return samples if samples is not None else math.prod(len(v.values) for v in varies)
 
 
 def chunk_count(plan: SweepPlan) -> int:
