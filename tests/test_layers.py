@@ -36,13 +36,15 @@ def _layer(module: str) -> int:
 
 def _imports(path: Path) -> set[str]:
     """The evcli modules ``path`` imports (``from evcli import x`` names the module evcli.x where
-    that is a module, else the package)."""
+    that is a module, else the package, the faces' layer; ``__version__`` is left out)."""
     found = set()
     for node in ast.walk(ast.parse(path.read_text())):
         if isinstance(node, ast.Import):
             found |= {alias.name for alias in node.names if alias.name.split(".")[0] == "evcli"}
         elif isinstance(node, ast.ImportFrom) and node.module and node.module.split(".")[0] == "evcli":
             for alias in node.names:
+                if (node.module, alias.name) == ("evcli", "__version__"):  # a number every layer may print
+                    continue
                 candidate = f"{node.module}.{alias.name}"
                 is_module = (PACKAGE.parent / (candidate.replace(".", "/") + ".py")).exists() or (
                     PACKAGE.parent / candidate.replace(".", "/")
@@ -75,20 +77,31 @@ def test_no_module_sits_loose_at_the_top():
     assert loose == set()
 
 
+def _upward_imports(module: str, path: Path) -> list[str]:
+    """The imports of ``module`` (its source at ``path``) that go up a layer."""
+    mine = _layer(module)
+    return [
+        f"{module} ({LAYERS[mine][0]}) imports {imported} ({LAYERS[_layer(imported)][0]})"
+        for imported in sorted(_imports(path))
+        if _layer(imported) < mine
+    ]
+
+
 def test_no_import_goes_up_a_layer():
-    upward = []
-    for module, path in _modules().items():
-        mine = _layer(module)
-        for imported in _imports(path):
-            if imported != "evcli" and _layer(imported) < mine:
-                upward.append(f"{module} ({LAYERS[mine][0]}) imports {imported} ({LAYERS[_layer(imported)][0]})")
-    assert upward == []
+    assert [line for module, path in _modules().items() for line in _upward_imports(module, path)] == []
 
 
 def test_the_checker_sees_an_upward_import(tmp_path):
-    """The rule catches what it is for: an engine module importing a study is found (a lazy
-    import inside a function included)."""
+    """The rule catches what it is for: an engine module importing a study (lazily, inside a
+    function) or the package's own face (``from evcli import main``) is reported; the version
+    number is not a face."""
     source = tmp_path / "bad.py"
-    source.write_text("def f():\n    from evcli.studies.run import run_vehicle\n")
-    assert "evcli.studies.run" in _imports(source)
-    assert _layer("evcli.studies.run") < _layer("evcli.engine.step")
+    source.write_text(
+        "from evcli import __version__\n"
+        "def f():\n    from evcli.studies.run import run_vehicle\n"
+        "def g():\n    from evcli import main\n"
+    )
+    assert _upward_imports("evcli.engine.bad", source) == [
+        "evcli.engine.bad (engine) imports evcli (faces)",
+        "evcli.engine.bad (engine) imports evcli.studies.run (studies)",
+    ]
