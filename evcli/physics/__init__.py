@@ -24,7 +24,18 @@ from collections.abc import Callable
 import numpy as np
 from numba import types
 from numba.extending import overload
-from numba.extending import register_jitable as jitable
+from numba.extending import register_jitable
+
+
+def jitable(function=None, **options):
+    """numba's ``register_jitable``, compiled to be inlined into its caller (``forceinline``):
+    a call left in a compiled step loop stops LLVM from vectorising the loop, and costs a call
+    a step where it does not, and LLVM's own inliner leaves the larger functions (a motor map's
+    lookups and inverse, the limits that call them) as calls. ``options`` as numba takes them."""
+    options.setdefault("forceinline", True)
+    if function is None:
+        return register_jitable(**options)
+    return register_jitable(**options)(function)
 
 __all__ = ["by_kind", "every", "jitable", "select"]
 
@@ -66,7 +77,7 @@ def by_kind(answers: dict[type, Callable]) -> Callable:
     def answer(record, *args):
         return answers[type(record)](record, *args)
 
-    @overload(answer)
+    @overload(answer, jit_options={"forceinline": True})
     def _compiled(record, *args):
         implementation = answers.get(getattr(record, "instance_class", None))
         if implementation is not None:
