@@ -23,8 +23,7 @@ from collections.abc import Callable
 
 import numpy as np
 from numba import types
-from numba.extending import overload
-from numba.extending import register_jitable
+from numba.extending import overload, register_jitable
 
 
 def jitable(function=None, **options):
@@ -36,6 +35,7 @@ def jitable(function=None, **options):
     if function is None:
         return register_jitable(**options)
     return register_jitable(**options)(function)
+
 
 __all__ = ["by_kind", "every", "jitable", "select"]
 
