@@ -29,9 +29,11 @@ from evcli.inputs.spec import flatten_spec, load_spec, plausibility_warnings, re
 from evcli.outputs.batch_report import batch_files, summary_table, write_batch
 from evcli.outputs.diff import diff_json, diff_markdown, diff_results, load_results
 from evcli.outputs.folders import Outcome, check_writable, committed_folders, staged_folder, write_files, write_folder
+from evcli.outputs.range_report import range_folder_files
 from evcli.outputs.run_report import fmt_figure, run_folder_files
 from evcli.outputs.sweep_report import write_sweep
 from evcli.studies.batch import DEFAULT_CYCLES, plan_batch, simulate_batch
+from evcli.studies.range import cycle_sequence, range_test
 from evcli.studies.run import run_vehicle
 from evcli.studies.sweep import (
     chunk_count,
@@ -213,6 +215,73 @@ def run(
             typer.echo(f"evsim: not a valid cycle result: {problem}", err=True)
         if not allow_invalid:
             raise typer.Exit(1)
+
+
+ConfigArgument = Annotated[
+    str, typer.Argument(metavar="CONFIG", help="Vehicle config YAML, or the name of a bundled config (focus).")
+]
+OutOption = Annotated[Path | None, typer.Option("--out", "-o", metavar="DIR", help="Output folder.")]
+QuietOption = Annotated[bool, typer.Option("--quiet", "-q", help="Print nothing but errors.")]
+
+
+@app.command("range")
+def range_command(
+    config: ConfigArgument,
+    cycle: Annotated[
+        str,
+        typer.Option(
+            "--cycle",
+            "-c",
+            metavar="CYCLE[,CYCLE...]",
+            help="The cycle to repeat, or a sequence of cycles repeated as one (udds,hwfet): bundled names "
+            "or CSV paths.",
+        ),
+    ] = "udds",
+    out: OutOption = None,
+    method: MethodOption = Method.both,
+    force: ForceOption = False,
+    quiet: QuietOption = False,
+    no_plots: NoPlotsOption = False,
+    executor: ExecutorOption = Executor.compiled,
+) -> None:
+    """Drive a cycle again and again from the initial SOC until the vehicle can go no further (the
+    SAE J1634 single-cycle test); write range.md, range.json and the SOC-vs-distance figure.
+
+    The drive ends at the floor of the SOC window, or where the vehicle can no longer follow the
+    cycle (forward: out of the EPA speed band for 2 s or more; backward: a shortfall of 2 s or
+    more), whichever comes first. Default folder: outputs/<config>-range-<cycle>.
+    """
+    try:
+        config_path = resources.config_path(config)
+        spec = load_spec(config_path)
+        _warn_about(spec, str(config_path))
+        sequence = cycle_sequence(cycle)
+        unit_name = "+".join(c.name for c in sequence)
+        target = out if out is not None else Path("outputs") / f"{config_path.stem}-range-{unit_name}"
+        check_writable(target)
+        _note_compiling(executor, quiet)
+        outcome = range_test(spec, config, sequence, method.engines, executor.value)
+        written = write_folder(target, range_folder_files(outcome, plots=not no_plots), force=force)
+    except EvsimError as exc:
+        _fail(str(exc), exc.exit_code)
+    _note_written(target, written, quiet)
+    if not quiet:
+        rows = [
+            [
+                m,
+                fmt_figure(e.range_km, 1),
+                fmt_figure(e.range_mi, 1),
+                str(e.repetitions_completed),
+                fmt_figure(e.net_battery_energy_kwh, 3),
+                fmt_figure(e.consumption_kwh_per_100km, 2),
+                e.end_reason,
+            ]
+            for m, e in outcome.engines.items()
+        ]
+        typer.echo(f"{spec.name}: range on {outcome.unit.name} repeated")
+        headers = ["method", "km", "mi", "repetitions", "battery kWh", "kWh/100 km", "ended by"]
+        typer.echo(tabulate(rows, headers=headers, disable_numparse=True))
+        typer.echo(f"wrote {target}/")
 
 
 @app.command()

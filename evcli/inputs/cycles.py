@@ -113,6 +113,19 @@ class CycleGrid:
         return np.concatenate(([0.0], np.cumsum(step_m)))
 
 
+def joined(cycles: list[DriveCycle], name: str) -> DriveCycle:
+    """``cycles`` driven one after another as one cycle: each starts where the one before ended
+    (its first sample, at the join, gives way to the last sample of the one before)."""
+    time_parts, speed_parts, grade_parts = [cycles[0].time_s], [cycles[0].speed_mps], [cycles[0].grade_frac]
+    end_s = cycles[0].time_s[-1]
+    for cycle in cycles[1:]:
+        time_parts.append(cycle.time_s[1:] - cycle.time_s[0] + end_s)
+        speed_parts.append(cycle.speed_mps[1:])
+        grade_parts.append(cycle.grade_frac[1:])
+        end_s = time_parts[-1][-1]
+    return DriveCycle(name, np.concatenate(time_parts), np.concatenate(speed_parts), np.concatenate(grade_parts))
+
+
 def bundled_cycle_names() -> list[str]:
     """Names of the bundled cycles (file stems), sorted."""
     return sorted(p.stem for p in bundled_dir("cycles").glob("*.csv"))

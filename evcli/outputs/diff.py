@@ -211,7 +211,7 @@ def _beyond(metric: str, old, new, rtol: float, atol: float) -> bool:
     return abs(new - old) > atol + (0.0 if absolute_only(metric) else rtol * abs(old))
 
 
-def _json_number(value):
+def json_number(value):
     """A figure for JSON: NaN and infinities (not JSON) as null."""
     return value if _defined(value) else None
 
@@ -351,10 +351,10 @@ def diff_json(result: DiffResult, rtol: float, atol: float) -> str:
                         "run": c.run,
                         "method": c.method,
                         "metric": c.metric,
-                        "old": _json_number(c.old),
-                        "new": _json_number(c.new),
-                        "change": _json_number(c.absolute),
-                        "change_pct": _json_number(c.relative_pct),
+                        "old": json_number(c.old),
+                        "new": json_number(c.new),
+                        "change": json_number(c.absolute),
+                        "change_pct": json_number(c.relative_pct),
                         "beyond_tolerance": c.beyond,
                     }
                     for c in result.changes

@@ -160,6 +160,26 @@ def _lines(traces, column: str, ylabel: str, title: str) -> bytes:
     return _png(fig)
 
 
+def range_figure(outcome) -> bytes:
+    """A range test (``RangeOutcome``): each engine's SOC against the distance driven, the end of
+    each repetition marked, the floor of the SOC window drawn."""
+    label = plain_text(f"{outcome.spec.name} on {outcome.unit.name} repeated")
+    fig, (ax,) = _figure(f"State of charge over the range test: {label}")
+    for method in sorted(outcome.engines, key=lambda m: m != "forward"):
+        e = outcome.engines[method]
+        distance_km, soc_pct = _thin(e.distance_km, e.soc_pct)
+        ax.plot(distance_km, soc_pct, color=COLORS[method], **STYLES[method], label=f"{method}: {e.range_km:.1f} km")
+        ends_km = np.cumsum([r.distance_km for r in e.repetitions if r.complete])
+        ends_soc = [r.end_soc_pct for r in e.repetitions if r.complete]
+        ax.plot(ends_km, ends_soc, "o", color=COLORS[method], markersize=3.5, label=f"{method}: end of a repetition")
+    floor_pct = outcome.spec.battery.soc_min_pct
+    ax.axhline(floor_pct, color=COLORS["target"], linewidth=0.8, linestyle=":", label=f"SOC floor {floor_pct:g} %")
+    ax.set_xlabel("distance driven [km]")
+    ax.set_ylabel("SOC [%]")
+    ax.legend(**LEGEND)
+    return _png(fig)
+
+
 def _speed_power(traces, has_grade: bool, label: str) -> bytes:
     rows = 3 if has_grade else 2
     fig, axes = _figure(f"Speed and battery power: {label}", rows=rows, height_in=2.6 * rows)

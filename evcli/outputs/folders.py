@@ -1,12 +1,13 @@
 """Writing results: all or nothing, never mixed with an older run, never half-written.
 
 Everything is written into a hidden staging folder beside the target and moved into place with
-one rename. An existing evsim result folder (a run's ``summary.json``, a batch's ``batch.json``
-or a sweep's ``sweep.json``, written by evsim) is replaced, and the caller says so; any other existing,
-non-empty folder is refused unless ``force`` is given. An interrupted write (an exception, Ctrl-C,
-SIGTERM) removes the staging folder and the folders it made above it, and leaves the target as it
-was; the renames that put the result in place finish before a signal is taken. Hidden folders
-that a killed evsim left beside a target are removed by the next write there.
+one rename. An existing evsim result folder (a run's ``summary.json``, a batch's ``batch.json``,
+a sweep's ``sweep.json``, a range test's ``range.json`` or a label's ``label.json``, written by
+evsim) is replaced, and the caller says so; any other existing, non-empty folder is refused
+unless ``force`` is given. An interrupted write (an exception, Ctrl-C, SIGTERM) removes the
+staging folder and the folders it made above it, and leaves the target as it was; the renames
+that put the result in place finish before a signal is taken. Hidden folders that a killed evsim
+left beside a target are removed by the next write there.
 """
 
 from __future__ import annotations
@@ -27,7 +28,15 @@ from evcli.errors import OutputError
 RUN_SCHEMA = "evsim.run/1"
 BATCH_SCHEMA = "evsim.batch/1"
 SWEEP_SCHEMA = "evsim.sweep/1"
-_MARKERS = {"summary.json": RUN_SCHEMA, "batch.json": BATCH_SCHEMA, "sweep.json": SWEEP_SCHEMA}
+RANGE_SCHEMA = "evsim.range/1"
+LABEL_SCHEMA = "evsim.label/1"
+_MARKERS = {
+    "summary.json": RUN_SCHEMA,
+    "batch.json": BATCH_SCHEMA,
+    "sweep.json": SWEEP_SCHEMA,
+    "range.json": RANGE_SCHEMA,
+    "label.json": LABEL_SCHEMA,
+}
 
 
 MANIFEST = ".evsim-files"  # every file evsim wrote into a result folder, one relative path a line

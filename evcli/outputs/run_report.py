@@ -97,7 +97,7 @@ def fmt_figure(value: float, decimals: int) -> str:
     return f"{value:.{decimals}f}"
 
 
-def _json_number(value: float):
+def json_number(value: float):
     return float(value) if math.isfinite(value) else None
 
 
@@ -146,7 +146,7 @@ def summary_document(outcome: RunOutcome) -> dict:
             for method in outcome.results
         },
         "methods": {
-            method: {key: _json_number(value) for key, value in outcome.summary(method).items()}
+            method: {key: json_number(value) for key, value in outcome.summary(method).items()}
             for method in outcome.results
         },
     }
@@ -213,7 +213,7 @@ def _inputs_section(outcome: RunOutcome) -> list[str]:
     """Every field of the resolved spec, as ``evsim validate`` prints it (a table by its size and
     range: its values are in summary.json)."""
     rows = [(f"`{path}`", _input_text(value)) for path, value in flatten_spec(outcome.spec).items()]
-    return ["## Inputs (the resolved config)", "", *_table(rows, ["field", "value"])]
+    return ["## Inputs (the resolved config)", "", *markdown_table(rows, ["field", "value"])]
 
 
 def _input_text(value) -> str:
@@ -224,7 +224,7 @@ def _input_text(value) -> str:
     return f"{value}"
 
 
-def _table(rows, headers) -> list[str]:
+def markdown_table(rows, headers) -> list[str]:
     return [tabulate(rows, headers=headers, tablefmt="github", disable_numparse=True), ""]
 
 
@@ -286,7 +286,7 @@ def _vehicle_section(outcome: RunOutcome) -> list[str]:
             f"feed-forward {'on' if s.driver.feedforward else 'off'}",
         ),
     ]
-    return ["## Vehicle", "", *_table(rows, ["", ""])]
+    return ["## Vehicle", "", *markdown_table(rows, ["", ""])]
 
 
 def _cycle_section(outcome: RunOutcome) -> list[str]:
@@ -303,7 +303,7 @@ def _cycle_section(outcome: RunOutcome) -> list[str]:
         ("Grade", "yes" if c.has_grade else "flat"),
         ("Time steps", steps),
     ]
-    return ["## Cycle", "", *_table(rows, ["", ""])]
+    return ["## Cycle", "", *markdown_table(rows, ["", ""])]
 
 
 def _comparison_section(outcome: RunOutcome, methods: list[str]) -> list[str]:
@@ -328,7 +328,7 @@ def _comparison_section(outcome: RunOutcome, methods: list[str]) -> list[str]:
         f"{wall} A published label figure (EPA, WLTP) is energy from the wall and compares with those rows; "
         "the net battery energy rows are the battery's own (DC)."
     )
-    return ["## Backward and forward side by side", "", *_table(rows, headers), note, ""]
+    return ["## Backward and forward side by side", "", *markdown_table(rows, headers), note, ""]
 
 
 def _soc_floor_section(outcome: RunOutcome, methods: list[str]) -> list[str]:
@@ -356,7 +356,7 @@ def _soc_floor_section(outcome: RunOutcome, methods: list[str]) -> list[str]:
         "vehicle has no traction, no auxiliaries and takes no charge. Every figure of this report covers what was "
         "driven up to that moment, and the range is the distance at the floor.",
         "",
-        *_table(rows, headers),
+        *markdown_table(rows, headers),
     ]
 
 
@@ -374,7 +374,7 @@ def _tracking_section(outcome: RunOutcome) -> list[str]:
         ("Distance short of the schedule", f"{s['distance_short_km'] * 1000:.1f} m"),
         ("Battery at its power limit (eq. 15)", f"{s['battery_power_limited_s']:.1f} s"),
     ]
-    return ["## Forward tracking quality", "", *_table(rows, ["", ""])]
+    return ["## Forward tracking quality", "", *markdown_table(rows, ["", ""])]
 
 
 def _limits_section(outcome: RunOutcome, methods: list[str]) -> list[str]:
@@ -388,7 +388,7 @@ def _limits_section(outcome: RunOutcome, methods: list[str]) -> list[str]:
         worst = "largest shortfall [N]" if method == "backward" else "largest speed error [km/h]"
         scale = 1.0 if method == "backward" else units.KMH_PER_MPS
         rows = [(f"{e.start_s:.1f}", f"{e.end_s:.1f}", f"{e.worst * scale:.1f}") for e in found]
-        lines += [f"{method} (worst first):", "", *_table(rows, ["from t [s]", "to t [s]", worst])]
+        lines += [f"{method} (worst first):", "", *markdown_table(rows, ["from t [s]", "to t [s]", worst])]
     if not any_found:
         lines += ["Nowhere: no traction shortfall, no excursion from the EPA speed band.", ""]
     return lines
@@ -430,10 +430,10 @@ def _ledger_section(outcome: RunOutcome, methods: list[str]) -> list[str]:
         "Battery energy = wheel energy + every loss + auxiliaries. The battery side is the SOC drop (charge counting, "
         "eq. 17) times the capacity at V_oc; the other side adds the trace's power columns.",
         "",
-        *_table(rows, ["", *methods]),
+        *markdown_table(rows, ["", *methods]),
         "Where the wheel energy went (road-load work over the distance driven):",
         "",
-        *_table(mech, ["", *methods]),
+        *markdown_table(mech, ["", *methods]),
     ]
 
 
@@ -515,5 +515,5 @@ def _paper_section(outcome: RunOutcome, methods: list[str]) -> list[str]:
     return [
         "## Against the paper's Table 2 (UDDS)",
         "",
-        *_table(rows, ["Quantity", "Paper", *methods, "Why they differ"]),
+        *markdown_table(rows, ["Quantity", "Paper", *methods, "Why they differ"]),
     ]
