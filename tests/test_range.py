@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
+import itertools
 import json
 import math
 
 import numpy as np
 import pytest
-
 from conftest import FOCUS_YAML, constant_cycle, focus_with_soc_table, invoke, run_one, variant
+
 from evcli.engine.assembly import assemble
 from evcli.engine.drive_quality import epa_band_mps
 from evcli.engine.simulation import cycle_grid, simulate
@@ -67,7 +68,7 @@ def test_the_soc_table_battery_costs_more_as_it_empties(focus):
     outcome = range_test(spec, "soc table", [resolve_cycle("udds")], methods=("backward",))
     per_100km = [r.consumption_kwh_per_100km for r in outcome.engines["backward"].repetitions if r.complete]
     assert len(per_100km) >= 5
-    assert all(b > a for a, b in zip(per_100km, per_100km[1:], strict=False)), per_100km
+    assert all(b > a for a, b in itertools.pairwise(per_100km)), per_100km
 
 
 def test_a_vehicle_that_cannot_follow_ends_at_its_first_long_excursion(focus):
@@ -80,7 +81,7 @@ def test_a_vehicle_that_cannot_follow_ends_at_its_first_long_excursion(focus):
     assert forward.end_reason == "left_band" and backward.end_reason == "shortfall"
     assert forward.repetitions_completed == 0 and backward.repetitions_completed == 0
     _, trace = run_one(weak, us06, "forward")
-    vehicle, driver, dt = assemble([weak])
+    _, _, dt = assemble([weak])
     grid = cycle_grid("forward", us06, dt)
     low, high = epa_band_mps(grid.speed_mps, grid.time_step_s)
     outside = (trace["speed_mps"] < low) | (trace["speed_mps"] > high)
