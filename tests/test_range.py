@@ -8,7 +8,6 @@ import math
 
 import numpy as np
 import pytest
-from conftest import FOCUS_YAML, constant_cycle, focus_with_soc_table, invoke, run_one, variant
 
 from evcli.engine.assembly import assemble
 from evcli.engine.drive_quality import epa_band_mps
@@ -19,6 +18,7 @@ from evcli.inputs.cycles import DriveCycle, joined, resolve_cycle
 from evcli.physics import battery
 from evcli.studies.range import cycle_sequence, range_test
 from evcli.studies.run import run_vehicle
+from tests.conftest import FOCUS_YAML, constant_cycle, focus_with_soc_table, invoke, run_one, variant
 
 
 @pytest.fixture(scope="module")
