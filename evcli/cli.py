@@ -29,10 +29,12 @@ from evcli.inputs.spec import flatten_spec, load_spec, plausibility_warnings, re
 from evcli.outputs.batch_report import batch_files, summary_table, write_batch
 from evcli.outputs.diff import diff_json, diff_markdown, diff_results, load_results
 from evcli.outputs.folders import Outcome, check_writable, committed_folders, staged_folder, write_files, write_folder
+from evcli.outputs.label_report import label_folder_files, label_markdown
 from evcli.outputs.range_report import range_folder_files
 from evcli.outputs.run_report import fmt_figure, run_folder_files
 from evcli.outputs.sweep_report import write_sweep
 from evcli.studies.batch import DEFAULT_CYCLES, plan_batch, simulate_batch
+from evcli.studies.label import label_of
 from evcli.studies.range import cycle_sequence, range_test
 from evcli.studies.run import run_vehicle
 from evcli.studies.sweep import (
@@ -282,6 +284,47 @@ def range_command(
         headers = ["method", "km", "mi", "repetitions", "battery kWh", "kWh/100 km", "ended by"]
         typer.echo(tabulate(rows, headers=headers, disable_numparse=True))
         typer.echo(f"wrote {target}/")
+
+
+@app.command()
+def label(
+    config: ConfigArgument,
+    out: OutOption = None,
+    method: MethodOption = Method.both,
+    force: ForceOption = False,
+    allow_invalid: Annotated[
+        bool, typer.Option("--allow-invalid", help="Exit 0 even when a run behind the label is not valid.")
+    ] = False,
+    quiet: QuietOption = False,
+    executor: ExecutorOption = Executor.compiled,
+) -> None:
+    """The US label figures from simulation (city UDDS, highway HWFET, combined 55/45; from the
+    battery and from the wall; unadjusted and adjusted by the EPA's 0.7 factor; Wh/mi, kWh/100 mi,
+    kWh/100 km, MPGe; range by depletion) and the WLTP's (WLTC class 3b); write label.md and
+    label.json. Default folder: outputs/<config>-label.
+
+    Exit code 0 when every run behind the label is valid, 1 when one is not (unless
+    --allow-invalid), 2 on bad input.
+    """
+    try:
+        config_path = resources.config_path(config)
+        spec = load_spec(config_path)
+        _warn_about(spec, str(config_path))
+        target = out if out is not None else Path("outputs") / f"{config_path.stem}-label"
+        check_writable(target)
+        _note_compiling(executor, quiet)
+        outcome = label_of(spec, config, method.engines, executor.value)
+        written = write_folder(target, label_folder_files(outcome), force=force)
+    except EvsimError as exc:
+        _fail(str(exc), exc.exit_code)
+    _note_written(target, written, quiet)
+    if not quiet:
+        typer.echo(label_markdown(outcome), nl=False)
+        typer.echo(f"wrote {target}/")
+    for problem in outcome.problems:
+        typer.echo(f"evsim: not a valid cycle result: {problem}", err=True)
+    if outcome.problems and not allow_invalid:
+        raise typer.Exit(1)
 
 
 @app.command()

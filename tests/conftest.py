@@ -49,7 +49,7 @@ def invoke(*args) -> Invoked:
     """The CLI in-process; figures off unless a test asks for them (they cost ~1 s a run). No
     input of the suite may reach an internal error (a bug: exit 3)."""
     argv = [str(a) for a in args]
-    if argv[0] in ("run", "batch", "sweep", "range", "label") and "--plots" not in argv:
+    if argv[0] in ("run", "batch", "sweep", "range") and "--plots" not in argv:
         argv.append("--no-plots")
     result = invoke_raw(*[a for a in argv if a != "--plots"])
     assert result.exit_code != INTERNAL_ERROR, f"evsim {' '.join(argv)}: {result.stderr}"
