@@ -22,13 +22,21 @@ from tabulate import tabulate
 
 from evcli import __version__, interrupts, units
 from evcli.engine.executors import COMPILE_NOTICE, EXECUTORS, kernel_is_compiled
-from evcli.errors import EvsimError, SweepError
-from evcli.inputs import resources
+from evcli.errors import EvsimError, OutputError, SweepError
+from evcli.inputs import resources, tracks
 from evcli.inputs.cycles import ALIASES, bundled_cycle_names, resolve_cycle
 from evcli.inputs.spec import flatten_spec, load_spec, plausibility_warnings, read_yaml, spec_from_mapping
 from evcli.outputs.batch_report import batch_files, summary_table, write_batch
 from evcli.outputs.diff import diff_json, diff_markdown, diff_results, load_results
-from evcli.outputs.folders import Outcome, check_writable, committed_folders, staged_folder, write_files, write_folder
+from evcli.outputs.folders import (
+    Outcome,
+    check_writable,
+    committed_folders,
+    staged_folder,
+    write_file,
+    write_files,
+    write_folder,
+)
 from evcli.outputs.label_report import label_folder_files, label_markdown
 from evcli.outputs.range_report import range_folder_files
 from evcli.outputs.run_report import fmt_figure, run_folder_files
@@ -553,9 +561,20 @@ def validate(
         raise typer.Exit(2)
 
 
-@app.command()
-def cycles() -> None:
-    """List the bundled drive cycles with duration, distance, maximum and mean speed."""
+cycles_app = typer.Typer(
+    help="The drive cycles: list the bundled ones (no command), or import a GPS track as a cycle.",
+    no_args_is_help=False,
+    rich_markup_mode=None,
+)
+app.add_typer(cycles_app, name="cycles")
+
+
+@cycles_app.callback(invoke_without_command=True)
+def cycles(ctx: typer.Context) -> None:
+    """List the bundled drive cycles with duration, distance, maximum and mean speed; or
+    'evsim cycles import TRACK' to make a cycle of a GPS track."""
+    if ctx.invoked_subcommand is not None:
+        return
     aliases = {}
     for alias, name in ALIASES.items():
         aliases.setdefault(name, []).append(alias)
@@ -575,6 +594,47 @@ def cycles() -> None:
         )
     headers = ["cycle", "aliases", "duration s", "distance km", "max km/h", "mean km/h"]
     typer.echo(tabulate(rows, headers=headers, disable_numparse=True))
+
+
+@cycles_app.command("import")
+def import_track(
+    track: Annotated[
+        Path,
+        typer.Argument(
+            metavar="TRACK",
+            help="A GPX track (.gpx), or a CSV log (.csv) of time_s, latitude_deg, longitude_deg and "
+            "optionally elevation_m and a speed column.",
+        ),
+    ],
+    out: Annotated[
+        Path | None,
+        typer.Option("--out", "-o", metavar="CSV", help="The cycle CSV to write. Default: TRACK's name .csv."),
+    ] = None,
+    smooth_m: Annotated[
+        float,
+        typer.Option(
+            "--smooth-m", min=0.0, metavar="M", help="Window of the elevation's moving average along the road [m]."
+        ),
+    ] = tracks.SMOOTH_M,
+    force: Annotated[bool, typer.Option("--force", help="Replace CSV if it exists.")] = False,
+    quiet: QuietOption = False,
+) -> None:
+    """Make a drive cycle of a GPS track: speed from the positions (or the logged speed), the
+    elevation smoothed along the road, stops and gaps found and reported; write it as a cycle CSV
+    (time_s, speed_kmh, elevation_m) that --cycle takes, and print its statistics."""
+    target = out if out is not None else Path(f"{track.stem}.csv")
+    try:
+        if target.exists() and not force:
+            raise OutputError(f"{target}: exists; give --force to replace it, or --out another file")
+        imported = tracks.track_to_cycle(tracks.read_track(track), target.stem, smooth_m)
+        write_file(target, tracks.cycle_csv(imported, track.name))
+    except EvsimError as exc:
+        _fail(str(exc), exc.exit_code)
+    for note in imported.notes:
+        typer.echo(f"evsim: note: {note}", err=True)
+    if not quiet:
+        typer.echo(tabulate(imported.summary_rows(), headers=[f"cycle {target.stem}", ""], disable_numparse=True))
+        typer.echo(f"wrote {target}")
 
 
 def _interrupted(written_before: int) -> int:

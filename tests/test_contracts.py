@@ -20,7 +20,7 @@ from evcli import units
 from evcli.control.pid import pid_pedal
 from evcli.engine.assembly import ASSEMBLY, spec_columns, spec_kinds, vehicle_records
 from evcli.engine.records import Vehicle as VehicleRecords
-from evcli.engine.step import vehicle_at_soc
+from evcli.engine.step import vehicle_at_step
 from evcli.inputs.cycles import resolve_cycle
 from evcli.inputs.spec import KINDS, load_spec
 from evcli.physics import brakes, powertrain, road_load, transmission
@@ -133,7 +133,7 @@ def test_road_load_signs(section, kind):
 def test_battery_chain_closes_and_respects_eq15(section, kind):
     request_n = np.linspace(-6000.0, 6000.0, 121)
     for soc_frac, speed_mps in itertools.product((0.25, 0.6, 0.9), (3.0, 15.0, 35.0)):
-        v = vehicle_at_soc(_vehicle_of(section, kind), soc_frac)  # the battery as it is at that SOC
+        v = vehicle_at_step(_vehicle_of(section, kind), soc_frac, 0.0)  # the battery as it is at that SOC
         b = v.battery
         limits_nm = powertrain.torque_limits_nm(v, speed_mps, speed_mps, b.max_charge_power_w)
         split = powertrain.split_wheel_force(v, request_n, *limits_nm)

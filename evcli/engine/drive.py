@@ -15,7 +15,7 @@ from evcli.engine.step import (
     grade_along_course,
     initial_row,
     initial_state,
-    vehicle_at_soc,
+    vehicle_at_step,
 )
 from evcli.engine.totals import add_step, initial_totals
 from evcli.physics import jitable
@@ -28,8 +28,9 @@ SCHEDULE_COLUMNS = list(ScheduleStep._fields)
 def schedule_step(table, k):
     """Step ``k`` of a schedule table (``SCHEDULE_COLUMNS``) as a ScheduleStep."""
     return ScheduleStep(
-        table[k, 0], table[k, 1], table[k, 2], table[k, 3], table[k, 4], table[k, 5], table[k, 6], table[k, 7]
-    )
+        table[k, 0], table[k, 1], table[k, 2], table[k, 3], table[k, 4], table[k, 5], table[k, 6], table[k, 7],
+        table[k, 8],
+    )  # fmt: skip
 
 
 def drive(forward, vehicle, driver, table, start, course_m, course_grade_frac, options, time_step_s, rows):
@@ -51,7 +52,7 @@ def drive(forward, vehicle, driver, table, start, course_m, course_grade_frac, o
     for k in range(table.shape[0]):
         schedule = schedule_step(table, k)
         live = state.driving
-        now = vehicle_at_soc(vehicle, state.soc_frac)  # the battery as it is at the step's start
+        now = vehicle_at_step(vehicle, state.soc_frac, schedule.aux_power_w)  # the battery at the step's start
         if forward:
             grade_frac = grade_along_course(state.distance_m, course_m, course_grade_frac) if has_grade else 0.0
             feedforward = feedforward_pedal_frac(now, driver, schedule) if any_feedforward else 0.0

@@ -31,8 +31,8 @@ class Schedule:
 
     table: np.ndarray  # (steps, SCHEDULE_COLUMNS)
     start: tuple  # (start time [s], start speed [m/s], EPA band at row 0: low, high [m/s])
-    course_m: np.ndarray  # distance along the schedule at each grid row [m]
-    course_grade_frac: np.ndarray  # grade there [-]
+    course_m: np.ndarray  # distance along the schedule [m]
+    course_grade_frac: np.ndarray  # grade there [-] (see _course)
     has_grade: bool
     time_step_s: float
 
@@ -42,8 +42,9 @@ class Schedule:
 
 
 def schedule_of(grid: CycleGrid) -> Schedule:
-    """Each step's schedule: its end time, start, end and mean speed, acceleration, mean grade and
-    the EPA band at its end (the band as ``drive_quality`` defines it)."""
+    """Each step's schedule: its end time, start, end and mean speed, acceleration, grade
+    (``CycleGrid.step_grade_frac``), the EPA band at its end (the band as ``drive_quality``
+    defines it) and the cycle's own auxiliary load."""
     speed, dt_s = grid.speed_mps, grid.time_step_s
     low, high = epa_band_mps(speed, dt_s)
     columns = {
@@ -52,20 +53,26 @@ def schedule_of(grid: CycleGrid) -> Schedule:
         "end_speed_mps": speed[1:],
         "mean_speed_mps": 0.5 * (speed[:-1] + speed[1:]),
         "acceleration_mps2": (speed[1:] - speed[:-1]) / dt_s,
-        "grade_frac": 0.5 * (grid.grade_frac[:-1] + grid.grade_frac[1:]),
+        "grade_frac": grid.step_grade_frac,
         "band_low_mps": low[1:],
         "band_high_mps": high[1:],
+        "aux_power_w": 0.5 * (grid.aux_power_w[:-1] + grid.aux_power_w[1:]),
     }
     table = np.ascontiguousarray(np.column_stack([columns[name] for name in SCHEDULE_COLUMNS]))
     start = (float(grid.time_s[0]), float(speed[0]), float(low[0]), float(high[0]))
-    return Schedule(
-        table,
-        start,
-        np.ascontiguousarray(grid.distance_m),
-        np.ascontiguousarray(grid.grade_frac),
-        bool(grid.cycle.has_grade),
-        float(dt_s),
-    )
+    course_m, course_grade_frac = _course(grid)
+    return Schedule(table, start, course_m, course_grade_frac, bool(grid.cycle.has_grade), float(dt_s))
+
+
+def _course(grid: CycleGrid) -> tuple[np.ndarray, np.ndarray]:
+    """(distance [m], grade [-]) along the schedule, where the forward engine reads the grade at
+    the distance it has driven (linear between the points). A cycle given by its elevation holds
+    each step's grade over that step's stretch (each inner distance twice: the grade steps there),
+    so that the grade work adds up to m g times the height gained; a cycle given by its grade
+    holds the grade at each grid row."""
+    if grid.elevation_m is None:
+        return np.ascontiguousarray(grid.distance_m), np.ascontiguousarray(grid.grade_frac)
+    return np.repeat(grid.distance_m, 2)[1:-1].copy(), np.repeat(grid.step_grade_frac, 2)
 
 
 def _schedule_args(schedule: Schedule, driver: tuple) -> tuple:

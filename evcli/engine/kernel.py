@@ -26,7 +26,7 @@ from evcli.engine.step import (
     grade_along_course,
     initial_row,
     initial_state,
-    vehicle_with_battery,
+    vehicle_with,
 )
 from evcli.engine.totals import add_step, initial_totals
 from evcli.physics import battery
@@ -121,7 +121,9 @@ def kernel_for(forward: bool, keep: bool, feedforward: bool, grade: bool):
                             grade_frac[j] = grade_along_course(distance_m, course_m, course_grade_frac)
                     for j in range(width):  # vectorised
                         state = take(states, j, state0)
-                        one = vehicle_with_battery(take(vehicles, block + j, a_vehicle), take(batteries, j, battery0))
+                        one = vehicle_with(
+                            take(vehicles, block + j, a_vehicle), take(batteries, j, battery0), schedule.aux_power_w
+                        )
                         driver = take(drivers, block + j, a_driver)
                         pedal = feedforward_pedal_frac(one, driver, schedule) if feedforward else 0.0
                         after, row = forward_step(one, driver, state, schedule, grade_frac[j], pedal, time_step_s)
@@ -133,7 +135,9 @@ def kernel_for(forward: bool, keep: bool, feedforward: bool, grade: bool):
                 else:
                     for j in range(width):  # vectorised
                         state = take(states, j, state0)
-                        one = vehicle_with_battery(take(vehicles, block + j, a_vehicle), take(batteries, j, battery0))
+                        one = vehicle_with(
+                            take(vehicles, block + j, a_vehicle), take(batteries, j, battery0), schedule.aux_power_w
+                        )
                         after, row = backward_step(one, state, schedule, time_step_s)
                         put(sums, j, add_step(take(sums, j, totals0), row, state.driving, after.driving, k,
                                               schedule.band_low_mps, schedule.band_high_mps, one))  # fmt: skip

@@ -79,6 +79,7 @@ class ScheduleStep(NamedTuple):
     grade_frac: float  # the schedule's mean grade over the step
     band_low_mps: float  # EPA speed band at the end of the step
     band_high_mps: float
+    aux_power_w: float  # the cycle's own auxiliary load over the step, added to the config's
 
 
 class Row(NamedTuple):

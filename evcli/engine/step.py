@@ -11,7 +11,7 @@ schedule, with the battery's state available to the next step.
 - **battery**: the charge drawn and the SOC (eq. 17); at the floor of the window the drive ends.
 
 The step rules read the vehicle with its battery as it is at the SOC the step starts from
-(:func:`vehicle_at_soc`, which the executors take once a step), so everything the battery's state
+(:func:`vehicle_at_step`, which the executors take once a step), so everything the battery's state
 decides (its voltage, resistance and eq. 15's limit) feeds into the step.
 
 The functions work on one value per vehicle: numpy arrays in the numpy executor, one vehicle's
@@ -30,21 +30,25 @@ from evcli import units
 from evcli.control.pid import pid_pedal
 from evcli.engine.records import Row, ScheduleStep, State, Vehicle
 from evcli.physics import battery, jitable, powertrain, road_load, select, transmission
+from evcli.physics.components import Auxiliaries
 
 # --- phases shared by both methods ----------------------------------------------------------------
 
 
 @jitable
-def vehicle_at_soc(vehicle, soc_frac):
-    """The vehicle with its battery as it is at a SOC: an open-circuit voltage behind a resistance
-    of that SOC (``battery.at_soc``). The executors take it once a step, at the SOC the step starts
-    from, and every phase of the step (the feed-forward and the totals too) reads it (eqs. 15-16)."""
-    return vehicle_with_battery(vehicle, battery.at_soc(vehicle.battery, soc_frac))
+def vehicle_at_step(vehicle, soc_frac, cycle_aux_w):
+    """The vehicle as it is at a step: its battery at a SOC, an open-circuit voltage behind a
+    resistance of that SOC (``battery.at_soc``), and its auxiliaries drawing the cycle's own load
+    ``cycle_aux_w`` besides the config's. The executors take it once a step, at the SOC the step
+    starts from, and every phase of the step (the feed-forward and the totals too) reads it
+    (eqs. 15-16)."""
+    return vehicle_with(vehicle, battery.at_soc(vehicle.battery, soc_frac), cycle_aux_w)
 
 
 @jitable
-def vehicle_with_battery(vehicle, battery_now):
-    """The vehicle with the battery record ``battery_now`` in place of its own."""
+def vehicle_with(vehicle, battery_now, cycle_aux_w):
+    """The vehicle with the battery record ``battery_now`` in place of its own, its auxiliaries
+    drawing ``cycle_aux_w`` [W] more than the config's."""
     return Vehicle(
         body=vehicle.body,
         road_load=vehicle.road_load,
@@ -54,7 +58,7 @@ def vehicle_with_battery(vehicle, battery_now):
         regen=vehicle.regen,
         brakes=vehicle.brakes,
         battery=battery_now,
-        auxiliaries=vehicle.auxiliaries,
+        auxiliaries=Auxiliaries(vehicle.auxiliaries.power_w + cycle_aux_w),
         charger=vehicle.charger,
     )
 

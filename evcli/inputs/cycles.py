@@ -3,9 +3,12 @@ engines run on.
 
 A cycle CSV has a header row and one row per sample: ``time_s`` (strictly increasing, from any
 start), exactly one speed column of ``speed_kmh``, ``speed_mps`` or ``speed_mph`` (>= 0), and
-optionally ``grade_pct`` (rise over run in percent, positive uphill). A header may also spell
-the unit out (``time (s)``, ``speed [km/h]``, ``Speed (mph)``, ``grade [%]``). Lines starting
-with ``#`` are comments; a byte-order mark and CRLF line ends are fine.
+optionally either ``grade_pct`` (rise over run in percent, positive uphill) or ``elevation_m``
+(the road's height, from which the engines take the grade over each step's distance), and
+optionally ``aux_power_w`` (an auxiliary load that varies, added to the config's constant one).
+A header may also spell the unit out (``time (s)``, ``speed [km/h]``, ``Speed (mph)``,
+``grade [%]``, ``elevation [m]``, ``aux power [W]``). Lines starting with ``#`` are comments; a
+byte-order mark and CRLF line ends are fine.
 """
 
 from __future__ import annotations
@@ -23,14 +26,22 @@ from evcli.errors import CycleError
 from evcli.inputs.resources import bundled_dir, csv_number, csv_rows, read_text
 
 SPEED_COLUMNS = {"speed_kmh": units.kmh_to_mps, "speed_mps": lambda v: v, "speed_mph": units.mph_to_mps}
-KNOWN_COLUMNS = ["time_s", *SPEED_COLUMNS, "grade_pct"]
+OPTIONAL_COLUMNS = ["grade_pct", "elevation_m", "aux_power_w"]
+KNOWN_COLUMNS = ["time_s", *SPEED_COLUMNS, *OPTIONAL_COLUMNS]
 ALIASES = {"wltp": "wltc_class3b", "wltc": "wltc_class3b"}
 MAX_ABS_GRADE_PCT = 100.0  # 45 degrees: anything steeper is not a road
+MAX_ABS_ELEVATION_M = 10_000.0  # above Everest or far below the Dead Sea: a unit mix-up or a fault
+MAX_AUX_POWER_W = 100_000.0  # more than any cabin heater or cooling pump: kW given as W, or a fault
 MAX_SPEED_KMH = 500.0  # no road vehicle is faster: a larger value is a unit mix-up or a logging fault
 MAX_SPEED = {
     "speed_kmh": MAX_SPEED_KMH,
     "speed_mps": MAX_SPEED_KMH / units.KMH_PER_MPS,
     "speed_mph": units.kmh_to_mps(MAX_SPEED_KMH) * units.MPH_PER_MPS,
+}
+COLUMN_RANGES = {  # the optional columns' plausible values (one error line names the row beyond)
+    "grade_pct": (-MAX_ABS_GRADE_PCT, MAX_ABS_GRADE_PCT),
+    "elevation_m": (-MAX_ABS_ELEVATION_M, MAX_ABS_ELEVATION_M),
+    "aux_power_w": (0.0, MAX_AUX_POWER_W),
 }
 GAP_NOTE_S = 10.0  # a step longer than this is called a gap in the notes
 
@@ -44,6 +55,8 @@ class DriveCycle:
     speed_mps: np.ndarray
     grade_frac: np.ndarray
     notes: tuple[str, ...] = ()  # what the loader repaired or resampled, to be shown to the user
+    elevation_m: np.ndarray | None = None  # the road's height, when the cycle gives it (the grade follows)
+    aux_power_w: np.ndarray | None = None  # an auxiliary load over the cycle, added to the config's
 
     @property
     def duration_s(self) -> float:
@@ -56,14 +69,33 @@ class DriveCycle:
 
     @property
     def has_grade(self) -> bool:
+        if self.elevation_m is not None:
+            return bool(np.any(self.elevation_m != self.elevation_m[0]))
         return bool(np.any(self.grade_frac != 0.0))
 
+    @property
+    def aux_w(self) -> np.ndarray:
+        """The cycle's own auxiliary load at each sample (zero where it gives none)  [W]."""
+        return np.zeros_like(self.time_s) if self.aux_power_w is None else self.aux_power_w
+
     def content_hash(self) -> str:
-        """SHA-256 of the schedule's numbers (time, speed, grade), independent of file layout."""
+        """SHA-256 of the schedule's numbers (time, speed, grade; elevation and auxiliary load
+        where given), independent of file layout."""
         digest = hashlib.sha256()
-        for array in (self.time_s, self.speed_mps, self.grade_frac):
+        arrays = [self.time_s, self.speed_mps, self.grade_frac]
+        arrays += [a for a in (self.elevation_m, self.aux_power_w) if a is not None]
+        for array in arrays:
             digest.update(np.ascontiguousarray(array, dtype="<f8").tobytes())
         return digest.hexdigest()
+
+    def profile_m(self) -> np.ndarray:
+        """The road's height at each sample relative to the start: the elevation given, or the
+        grade integrated over the distance (the sine of its angle, trapezoidal)  [m]."""
+        if self.elevation_m is not None:
+            return self.elevation_m - self.elevation_m[0]
+        step_m = 0.5 * (self.speed_mps[1:] + self.speed_mps[:-1]) * np.diff(self.time_s)
+        sine = self.grade_frac / np.sqrt(1.0 + self.grade_frac**2)
+        return np.concatenate(([0.0], np.cumsum(step_m * 0.5 * (sine[1:] + sine[:-1]))))
 
     def uniform_step_s(self) -> float | None:
         """The sample step if the samples are evenly spaced (within 1 microsecond), else None  [s]."""
@@ -89,7 +121,9 @@ class DriveCycle:
         time_s = self.time_s[0] + dt_s * np.arange(steps + 1)
         speed_mps = np.interp(time_s, self.time_s, self.speed_mps)
         grade_frac = np.interp(time_s, self.time_s, self.grade_frac)
-        return CycleGrid(self, time_s, dt_s, speed_mps, grade_frac)
+        aux_w = np.interp(time_s, self.time_s, self.aux_w)
+        elevation_m = None if self.elevation_m is None else np.interp(time_s, self.time_s, self.elevation_m)
+        return CycleGrid(self, time_s, dt_s, speed_mps, grade_frac, aux_w, elevation_m)
 
 
 @dataclass(frozen=True)
@@ -101,6 +135,8 @@ class CycleGrid:
     time_step_s: float
     speed_mps: np.ndarray
     grade_frac: np.ndarray
+    aux_power_w: np.ndarray  # the cycle's own auxiliary load (zero where it gives none)
+    elevation_m: np.ndarray | None = None
 
     @property
     def steps(self) -> int:
@@ -109,21 +145,59 @@ class CycleGrid:
     @property
     def distance_m(self) -> np.ndarray:
         """Distance along the schedule at each grid time (trapezoidal)  [m]."""
-        step_m = 0.5 * (self.speed_mps[1:] + self.speed_mps[:-1]) * self.time_step_s
-        return np.concatenate(([0.0], np.cumsum(step_m)))
+        return np.concatenate(([0.0], np.cumsum(self.step_m)))
+
+    @property
+    def step_m(self) -> np.ndarray:
+        """Each step's distance along the schedule (trapezoidal)  [m]."""
+        return 0.5 * (self.speed_mps[1:] + self.speed_mps[:-1]) * self.time_step_s
+
+    @property
+    def step_grade_frac(self) -> np.ndarray:
+        """Each step's grade (rise over run): from the elevation, the rise over the step's
+        distance, so that the grade work of the steps adds up to m g times the height gained;
+        else the mean of the grade at the step's two ends  [-]."""
+        if self.elevation_m is None:
+            return 0.5 * (self.grade_frac[:-1] + self.grade_frac[1:])
+        return grade_from_rise(np.diff(self.elevation_m), self.step_m)
+
+
+def grade_from_rise(rise_m: np.ndarray, distance_m: np.ndarray) -> np.ndarray:
+    """The grade (rise over run, tan of the angle) of a stretch of road ``distance_m`` long that
+    climbs ``rise_m``: sin = rise / distance, held within MAX_ABS_GRADE_PCT; 0 where the stretch
+    has no length  [-]."""
+    most = units.pct_to_frac(MAX_ABS_GRADE_PCT)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        sine = np.where(distance_m > 0.0, rise_m / distance_m, 0.0)
+    sine = np.clip(sine, -most / np.sqrt(1.0 + most**2), most / np.sqrt(1.0 + most**2))
+    return sine / np.sqrt(1.0 - sine**2)
 
 
 def joined(cycles: list[DriveCycle], name: str) -> DriveCycle:
     """``cycles`` driven one after another as one cycle: each starts where the one before ended
-    (its first sample, at the join, gives way to the last sample of the one before)."""
-    time_parts, speed_parts, grade_parts = [cycles[0].time_s], [cycles[0].speed_mps], [cycles[0].grade_frac]
-    end_s = cycles[0].time_s[-1]
+    (its first sample, at the join, gives way to the last sample of the one before), at the
+    height the one before ended at when any gives an elevation (``profile_m``)."""
+    first = cycles[0]
+    with_elevation = any(c.elevation_m is not None for c in cycles)
+    with_aux = any(c.aux_power_w is not None for c in cycles)
+    parts = {"time": [first.time_s], "speed": [first.speed_mps], "grade": [first.grade_frac], "aux": [first.aux_w]}
+    parts["height"] = [first.profile_m()]
     for cycle in cycles[1:]:
-        time_parts.append(cycle.time_s[1:] - cycle.time_s[0] + end_s)
-        speed_parts.append(cycle.speed_mps[1:])
-        grade_parts.append(cycle.grade_frac[1:])
-        end_s = time_parts[-1][-1]
-    return DriveCycle(name, np.concatenate(time_parts), np.concatenate(speed_parts), np.concatenate(grade_parts))
+        parts["time"].append(cycle.time_s[1:] - cycle.time_s[0] + parts["time"][-1][-1])
+        parts["speed"].append(cycle.speed_mps[1:])
+        parts["grade"].append(cycle.grade_frac[1:])
+        parts["aux"].append(cycle.aux_w[1:])
+        parts["height"].append(cycle.profile_m()[1:] + parts["height"][-1][-1])
+    joined_parts = {key: np.concatenate(value) for key, value in parts.items()}
+    elevation_m = joined_parts["height"] + (first.elevation_m[0] if first.elevation_m is not None else 0.0)
+    return DriveCycle(
+        name,
+        joined_parts["time"],
+        joined_parts["speed"],
+        joined_parts["grade"],
+        elevation_m=elevation_m if with_elevation else None,
+        aux_power_w=joined_parts["aux"] if with_aux else None,
+    )
 
 
 def bundled_cycle_names() -> list[str]:
@@ -172,7 +246,7 @@ def load_cycle_csv(path: Path | str, name: str | None = None) -> DriveCycle:
         raise CycleError(f"{path}: no data rows after the header")
     if len(body) < 2:
         raise CycleError(f"{path}: only one data row; a cycle needs at least two samples")
-    data = {c: np.empty(len(body)) for c in ("time_s", speed_column, "grade_pct") if c in columns}
+    data = {c: np.empty(len(body)) for c in ("time_s", speed_column, *OPTIONAL_COLUMNS) if c in columns}
     index = {c: columns.index(c) for c in data}
     for i, (line, row) in enumerate(body):
         if len(row) != len(columns):
@@ -180,11 +254,9 @@ def load_cycle_csv(path: Path | str, name: str | None = None) -> DriveCycle:
         for column, j in index.items():
             data[column][i] = csv_number(path, line, column, row[j], CycleError)
     lines = np.array([line for line, _ in body])
-    time_s = data["time_s"]
-    speed_raw = data[speed_column]
-    grade_pct = data.get("grade_pct", np.zeros_like(time_s))
     notes: list[str] = []
-    time_s, speed_raw, grade_pct, lines = _drop_duplicates(path, time_s, speed_raw, grade_pct, lines, notes)
+    data, lines = _drop_duplicates(path, data, lines, notes)
+    time_s, speed_raw = data["time_s"], data[speed_column]
     if len(time_s) < 2:
         raise CycleError(f"{path}: one distinct sample after dropping duplicates; a cycle needs at least two")
     steps = np.diff(time_s)
@@ -194,7 +266,9 @@ def load_cycle_csv(path: Path | str, name: str | None = None) -> DriveCycle:
             f"{path}: row {lines[bad]}: time_s must increase (got {time_s[bad]:g} after {time_s[bad - 1]:g})"
         )
     _check_range(path, lines, speed_raw, speed_column, 0.0, MAX_SPEED[speed_column])
-    _check_range(path, lines, grade_pct, "grade_pct", -MAX_ABS_GRADE_PCT, MAX_ABS_GRADE_PCT)
+    for column, (low, high) in COLUMN_RANGES.items():
+        if column in data:
+            _check_range(path, lines, data[column], column, low, high)
     if steps.max() - steps.min() > 1e-6:
         notes.append(
             f"{path}: uneven time steps ({steps.min():g} to {steps.max():g} s): resampled by linear interpolation"
@@ -206,10 +280,50 @@ def load_cycle_csv(path: Path | str, name: str | None = None) -> DriveCycle:
                 "speed interpolated linearly across it"
             )
     speed_mps = np.asarray(SPEED_COLUMNS[speed_column](speed_raw), dtype=float)
-    return DriveCycle(name or path.stem, time_s, speed_mps, units.pct_to_frac(grade_pct), tuple(notes))
+    elevation_m = data.get("elevation_m")
+    if elevation_m is not None:
+        grade_frac = sample_grade_frac(time_s, speed_mps, elevation_m)
+        _check_climb(path, lines, time_s, speed_mps, elevation_m)
+    else:
+        grade_frac = units.pct_to_frac(data.get("grade_pct", np.zeros_like(time_s)))
+    return DriveCycle(
+        name or path.stem,
+        time_s,
+        speed_mps,
+        grade_frac,
+        tuple(notes),
+        elevation_m=elevation_m,
+        aux_power_w=data.get("aux_power_w"),
+    )
 
 
-_UNIT_HEADER = re.compile(r"^\s*(time|speed|grade)\s*[\[(]\s*([^\])]+?)\s*[\])]\s*$", re.IGNORECASE)
+def sample_grade_frac(time_s: np.ndarray, speed_mps: np.ndarray, elevation_m: np.ndarray) -> np.ndarray:
+    """The grade at each sample of a cycle given by its elevation: the rise over the distance
+    of the two stretches either side of it (one at the ends)  [-]. For the trace and the figures:
+    the engines take the grade of each step from the elevation itself (``CycleGrid.step_grade_frac``)."""
+    step_m = 0.5 * (speed_mps[1:] + speed_mps[:-1]) * np.diff(time_s)
+    rise_m = np.diff(elevation_m)
+    around_m = np.concatenate(([0.0], step_m)) + np.concatenate((step_m, [0.0]))
+    around_rise_m = np.concatenate(([0.0], rise_m)) + np.concatenate((rise_m, [0.0]))
+    return grade_from_rise(around_rise_m, around_m)
+
+
+def _check_climb(path: Path, lines, time_s, speed_mps, elevation_m) -> None:
+    """An elevation that changes while the vehicle stands still, or more steeply than
+    MAX_ABS_GRADE_PCT over the distance it covers, is not a road's (a unit or logging fault)."""
+    step_m = 0.5 * (speed_mps[1:] + speed_mps[:-1]) * np.diff(time_s)
+    rise_m = np.abs(np.diff(elevation_m))
+    most = units.pct_to_frac(MAX_ABS_GRADE_PCT) / np.sqrt(1.0 + units.pct_to_frac(MAX_ABS_GRADE_PCT) ** 2)
+    bad = np.flatnonzero(rise_m > most * step_m + 1e-9)
+    if bad.size:
+        i = int(bad[0])
+        raise CycleError(
+            f"{path}: row {lines[i + 1]}: elevation_m changes by {rise_m[i]:.3g} m over {step_m[i]:.3g} m of road "
+            f"(from row {lines[i]}); expected at most a {MAX_ABS_GRADE_PCT:g} % grade, and no change at a standstill"
+        )
+
+
+_UNIT_HEADER = re.compile(r"^\s*(time|speed|grade|elevation|aux power)\s*[\[(]\s*([^\])]+?)\s*[\])]\s*$", re.IGNORECASE)
 _UNIT_NAMES = {
     "time": {"s": "time_s", "sec": "time_s", "secs": "time_s", "seconds": "time_s"},
     "speed": {
@@ -222,6 +336,8 @@ _UNIT_NAMES = {
         "mi/h": "speed_mph",
     },
     "grade": {"%": "grade_pct", "pct": "grade_pct", "percent": "grade_pct"},
+    "elevation": {"m": "elevation_m"},
+    "aux power": {"w": "aux_power_w"},
 }
 
 
@@ -242,20 +358,21 @@ def canonical_column(path: Path, line: int, cell: str) -> str:
     return name
 
 
-def _drop_duplicates(path, time_s, speed, grade, lines, notes) -> tuple:
+def _drop_duplicates(path, data: dict, lines, notes) -> tuple[dict, np.ndarray]:
     """Rows repeating the previous time: dropped if identical, an error if they disagree."""
+    time_s = data["time_s"]
     repeat = np.flatnonzero(np.diff(time_s) == 0) + 1
     if repeat.size == 0:
-        return time_s, speed, grade, lines
+        return data, lines
     for i in repeat:
-        if speed[i] != speed[i - 1] or grade[i] != grade[i - 1]:
+        if any(values[i] != values[i - 1] for values in data.values()):
             raise CycleError(
                 f"{path}: row {lines[i]}: time_s {time_s[i]:g} repeats row {lines[i - 1]} with a different value"
             )
     notes.append(f"{path}: {repeat.size} duplicate row(s) dropped (the first is row {lines[repeat[0]]})")
     keep = np.ones(len(time_s), dtype=bool)
     keep[repeat] = False
-    return time_s[keep], speed[keep], grade[keep], lines[keep]
+    return {column: values[keep] for column, values in data.items()}, lines[keep]
 
 
 def _check_range(path: Path, lines, values, column: str, low: float, high: float) -> None:
@@ -273,7 +390,7 @@ def _check_header(path: Path, line: int, columns: list[str]) -> None:
             hint = f"; did you mean '{close[0]}'?" if close else ""
             raise CycleError(
                 f"{path}: row {line}: unknown column '{column}'{hint} (expected time_s, one of "
-                f"{', '.join(SPEED_COLUMNS)}, optional grade_pct)"
+                f"{', '.join(SPEED_COLUMNS)}, optional grade_pct or elevation_m, optional aux_power_w)"
             )
     if "time_s" not in columns:
         raise CycleError(f"{path}: row {line}: missing column 'time_s' (header is {','.join(columns)})")
@@ -282,6 +399,10 @@ def _check_header(path: Path, line: int, columns: list[str]) -> None:
         found = ", ".join(speeds) if speeds else "none"
         raise CycleError(
             f"{path}: row {line}: expected exactly one speed column of {', '.join(SPEED_COLUMNS)} (found {found})"
+        )
+    if "grade_pct" in columns and "elevation_m" in columns:
+        raise CycleError(
+            f"{path}: row {line}: give grade_pct or elevation_m, not both (the grade follows from the elevation)"
         )
     duplicates = {c for c in columns if columns.count(c) > 1}
     if duplicates:

@@ -12,6 +12,7 @@ left beside a target are removed by the next write there.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import re
@@ -85,6 +86,26 @@ def write_files(folder: Path, files: dict) -> None:
                 f.write(content)
             f.flush()
             os.fsync(f.fileno())
+
+
+def write_file(target: Path, text: str) -> None:
+    """Write one text file whole or not at all: into a hidden file beside it, flushed, then
+    renamed over ``target``."""
+    folder = target.parent if str(target.parent) else Path(".")
+    if not folder.is_dir():
+        raise OutputError(f"{target}: the folder {folder} does not exist")
+    handle, staging = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".evsim-partial", dir=folder)
+    try:
+        with os.fdopen(handle, "w", encoding="utf-8", newline="\n") as f:
+            f.write(text)
+            f.flush()
+            os.fsync(f.fileno())
+        os.chmod(staging, 0o666 & ~_umask())
+        os.replace(staging, target)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(staging)
+        raise
 
 
 _committed: list[Path] = []  # result folders moved into place by this process, in order
