@@ -19,7 +19,7 @@ from evcli import units
 from evcli.engine.records import PidDriver, Vehicle
 from evcli.errors import SimulationError
 from evcli.inputs.spec import KIND_SECTIONS, VehicleSpec, flatten_spec
-from evcli.physics import battery, tables
+from evcli.physics import battery, hvac, tables
 from evcli.physics.components import (
     Auxiliaries,
     Body,
@@ -262,8 +262,23 @@ def vehicle_records(columns: Columns, kinds: Mapping[str, str]) -> Vehicle:
         ),
         brakes=Brakes(max_force_n=mass_kg * _col(columns, "brakes.max_deceleration_mps2")),
         battery=_assemble("battery", kinds, columns),
-        auxiliaries=Auxiliaries(power_w=_col(columns, "auxiliaries.power_w")),
+        auxiliaries=Auxiliaries(power_w=_col(columns, "auxiliaries.power_w") + _hvac_power_w(columns)),
         charger=_assemble("charger", kinds, columns) if "charger" in kinds else Charger(np.full(len(mass_kg), np.nan)),
+    )
+
+
+def _hvac_power_w(c: Columns) -> np.ndarray | float:
+    """The cabin's heating or cooling load of each vehicle (0 without an hvac section)  [W]."""
+    if "hvac.ambient_temp_c" not in c:
+        return 0.0
+    return hvac.hvac_power_w(
+        _col(c, "hvac.ambient_temp_c"),
+        _col(c, "hvac.cabin_setpoint_c"),
+        _col(c, "hvac.cabin_heat_loss_w_per_k"),
+        _col(c, "hvac.solar_gain_w"),
+        _col(c, "hvac.heating_cop"),
+        _col(c, "hvac.cooling_cop"),
+        _col(c, "hvac.max_power_w"),
     )
 
 

@@ -8,7 +8,7 @@ from typing import get_args, get_origin
 from pydantic import BaseModel
 
 from evcli.inputs.resources import config_path
-from evcli.inputs.spec import KINDS, VehicleSpec, flatten_spec, load_spec
+from evcli.inputs.spec import KINDS, VehicleSpec, flatten_spec, load_spec, section_model
 
 HEADER = """# The vehicle config
 
@@ -93,8 +93,8 @@ def config_reference_markdown() -> str:
     for name, field in VehicleSpec.model_fields.items():
         if name in KINDS:
             lines += _rows(name, type(getattr(focus, name)), values)
-        elif isinstance(field.annotation, type) and issubclass(field.annotation, BaseModel):
-            lines += _rows(name, field.annotation, values)
+        elif isinstance(section_model(name), type) and issubclass(section_model(name), BaseModel):
+            lines += _rows(name, section_model(name), values)  # a section (an optional one: its model)
         else:
             lines.append(f"| `{name}` | {_bounds(field)} | {values.get(name, '')} | {field.description or ''} |")
     for section, members in KINDS.items():

@@ -12,6 +12,7 @@ from __future__ import annotations
 import difflib
 import hashlib
 import json
+import typing
 import unicodedata
 from pathlib import Path
 from typing import Annotated, Any, ClassVar, Literal, Union
@@ -432,6 +433,21 @@ class AuxiliarySpec(SpecModel):
     power_w: NonNegative = Field(le=50_000, description="Constant auxiliary electrical load (not in the paper)")
 
 
+class HvacSpec(SpecModel):
+    """The cabin's heating and cooling, a load that depends on the outside temperature
+    (``physics.hvac``; not in the paper): every figure a stated assumption of the config."""
+
+    ambient_temp_c: Number = Field(ge=-50, le=60, description="Outside air temperature of the drive")
+    cabin_setpoint_c: Number = Field(ge=10, le=35, description="Temperature the cabin is held at")
+    cabin_heat_loss_w_per_k: Positive = Field(
+        le=1000, description="Cabin shell conductance UA: heat lost per kelvin of cabin-outside difference"
+    )
+    solar_gain_w: NonNegative = Field(le=5000, description="Heat the sun puts into the cabin")
+    heating_cop: Positive = Field(le=6, description="Heat delivered per watt drawn when heating (1: resistive)")
+    cooling_cop: Positive = Field(le=8, description="Heat removed per watt drawn when cooling")
+    max_power_w: Positive = Field(le=15_000, description="Largest electrical power the HVAC draws")
+
+
 class PidDriverSpec(SpecModel):
     """PID on the speed error to one pedal command in [-1, 1], paper eq. (1), with anti-windup."""
 
@@ -517,6 +533,9 @@ class VehicleSpec(SpecModel):
     brakes: BrakeSpec
     battery: _kind_union("battery")
     auxiliaries: AuxiliarySpec
+    hvac: HvacSpec | None = Field(
+        default=None, description="Cabin heating and cooling, drawn with the auxiliaries; none without it"
+    )
     driver: _kind_union("driver")
     charger: _kind_union("charger") | None = Field(
         default=None, description="Wall to battery; without it no figure from the wall is given"
@@ -552,7 +571,8 @@ def section_model(section: str, kind: str | None = None) -> type[BaseModel]:
     if section in KINDS:
         members = KINDS[section]
         return members[kind] if kind in members else next(iter(members.values()))
-    return VehicleSpec.model_fields[section].annotation
+    annotation = VehicleSpec.model_fields[section].annotation
+    return next((a for a in typing.get_args(annotation) if a is not type(None)), annotation)  # an optional one's model
 
 
 def _strip_kind_tags(loc: tuple) -> tuple:
@@ -570,7 +590,7 @@ def _model_at(path: tuple, kind: str | None = None) -> type[BaseModel] | None:
         return VehicleSpec
     if not isinstance(path[0], str) or path[0] not in VehicleSpec.model_fields:
         return None
-    model = section_model(path[0], kind) if path[0] in KINDS else VehicleSpec.model_fields[path[0]].annotation
+    model = section_model(path[0], kind)
     for key in path[1:]:
         field = model.model_fields.get(key) if isinstance(key, str) else None
         annotation = getattr(field, "annotation", None)

@@ -15,11 +15,12 @@ How a track becomes a cycle, step by step (docs/cycles.md says why):
 4. **Speed.** The logged speed where every point has one, else the distance's central
    difference on the grid; a speed below ``STOP_SPEED_MPS`` is a stop (GPS drift while parked
    is not driving): set to 0, and the stops are reported.
-5. **Elevation.** The logged elevations as a function of the distance along the track,
+5. **Elevation.** The logged elevations, read at each second, as a function of the distance
+   the cycle's speed has covered (so that the height cannot change where the cycle stands: a
+   stop keeps the height it began at, and a GPS height drifting while parked is dropped),
    smoothed by a centred moving average over ``smooth_m`` of road (raw GPS heights scatter by
    metres from point to point, and each metre of false climb costs m g of energy), the window
-   narrowing symmetrically near the ends so that the start and end heights are kept, then read
-   at the distance the cycle's speed has covered (scaled to the track's length). A track
+   narrowing symmetrically near the ends so that the start and end heights are kept. A track
    without elevations gives a flat cycle, and says so.
 """
 
@@ -39,7 +40,7 @@ from evcli.inputs.resources import csv_number, csv_rows, read_text
 EARTH_RADIUS_M = 6_371_008.8  # the IUGG mean radius: great circles on it are within 0.5 % of the ellipsoid's
 GRID_S = 1.0  # the cycle's sample step, as the standard cycles'
 GAP_S = 10.0  # points further apart than this are a gap in the logging, reported
-STOP_SPEED_MPS = 0.5  # slower than this (1.8 km/h) is a stop: GPS drift, not driving
+STOP_SPEED_MPS = 1.0  # slower than this (3.6 km/h) is a stop: GPS drift while parked, or a creep too slow to carry energy
 SMOOTH_M = 100.0  # default window of the elevation's moving average, along the road
 PROFILE_STEP_M = 1.0  # spacing of the distance grid the elevation is smoothed on
 MAX_TRACK_BYTES = 256_000_000
@@ -220,7 +221,7 @@ def haversine_m(lat1_deg, lon1_deg, lat2_deg, lon2_deg) -> np.ndarray:
 
 def smoothed_profile_m(distance_m: np.ndarray, elevation_m: np.ndarray, smooth_m: float) -> tuple:
     """(distance grid [m], smoothed elevation there [m]): the elevation as a function of the
-    distance along the track, on a grid of PROFILE_STEP_M, averaged over a centred window of
+    distance (the first height where several share one), on a grid of PROFILE_STEP_M, averaged over a centred window of
     ``smooth_m`` that narrows symmetrically near the ends (the end heights are kept)."""
     unique_m, first = np.unique(distance_m, return_index=True)  # a point where the vehicle stood: its first height
     grid_m = np.linspace(0.0, unique_m[-1], max(math.ceil(unique_m[-1] / PROFILE_STEP_M), 1) + 1)
@@ -255,10 +256,10 @@ def track_to_cycle(points: TrackPoints, name: str, smooth_m: float = SMOOTH_M) -
     notes = list(points.notes)
     elevation_m = None
     if points.elevation_m is not None:
-        grid_m, profile_m = smoothed_profile_m(along_m, points.elevation_m, smooth_m)
         covered_m = np.concatenate(([0.0], np.cumsum(0.5 * (speed_mps[1:] + speed_mps[:-1]) * np.diff(time_s))))
-        scale = along_m[-1] / covered_m[-1] if covered_m[-1] > 0 else 0.0
-        elevation_m = np.interp(covered_m * scale, grid_m, profile_m)
+        logged_m = np.interp(time_s, points.time_s, points.elevation_m)
+        grid_m, profile_m = smoothed_profile_m(covered_m, logged_m, smooth_m)
+        elevation_m = np.interp(covered_m, grid_m, profile_m)
     else:
         notes.append(f"{points.source}: no elevation in the track: the cycle is flat")
     if gaps.any():

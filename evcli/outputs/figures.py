@@ -33,7 +33,7 @@ RUN_FIGURES = {
     "soc.png": "State of charge",
     "voltage.png": "Battery terminal voltage",
     "current.png": "Battery current",
-    "speed_power.png": "Speed and battery power (and the grade, on a cycle that has one)",
+    "speed_power.png": "Speed and battery power (and the grade and the road's height, on a cycle that has one)",
     "energy.png": "Where the battery's net energy went",
     "motor_map.png": "Motor operating points over the torque-speed envelope and the motor's efficiency",
 }
@@ -101,7 +101,7 @@ def run_figures(outcome) -> dict[str, bytes]:
         "soc.png": _lines(traces, "soc_pct", "SOC [%]", f"State of charge: {label}"),
         "voltage.png": _lines(traces, "battery_voltage_v", "terminal voltage [V]", f"Battery voltage: {label}"),
         "current.png": _lines(traces, "battery_current_a", "current [A] (+ discharge)", f"Battery current: {label}"),
-        "speed_power.png": _speed_power(traces, bool(outcome.cycle.has_grade), label),
+        "speed_power.png": _speed_power(traces, outcome.cycle, label),
         "energy.png": _energy(summaries, label),
         "motor_map.png": _motor_map(outcome.spec, traces, label),
     }
@@ -180,8 +180,9 @@ def range_figure(outcome) -> bytes:
     return _png(fig)
 
 
-def _speed_power(traces, has_grade: bool, label: str) -> bytes:
-    rows = 3 if has_grade else 2
+def _speed_power(traces, cycle, label: str) -> bytes:
+    has_grade = bool(cycle.has_grade)
+    rows = 4 if has_grade else 2
     fig, axes = _figure(f"Speed and battery power: {label}", rows=rows, height_in=2.6 * rows)
     top, power = axes[0], axes[1]
     for method, trace in traces.items():
@@ -201,6 +202,11 @@ def _speed_power(traces, has_grade: bool, label: str) -> bytes:
         grade.axhline(0.0, color="black", linewidth=0.5)
         grade.set_ylabel("grade [%]")
         grade.legend(**LEGEND)
+        height = axes[3]  # the road's profile along the schedule
+        t, h = _thin(cycle.time_s, cycle.profile_m())
+        height.plot(t, h, color=COLORS["target"], linewidth=0.9, label="road height (schedule)")
+        height.set_ylabel("height from the\nstart [m]")
+        height.legend(**LEGEND)
     axes[-1].set_xlabel("time [s]")
     top.legend(**LEGEND)
     power.legend(**LEGEND)

@@ -279,7 +279,7 @@ def _vehicle_section(outcome: RunOutcome) -> list[str]:
             "SOC start / window",
             f"{s.battery.initial_soc_pct:g} % / {s.battery.soc_min_pct:g}-{s.battery.soc_max_pct:g} %",
         ),
-        ("Auxiliary load", f"{s.auxiliaries.power_w:g} W"),
+        ("Auxiliary load", _aux_text(s, vehicle)),
         (
             "Driver",
             f"PID kp {s.driver.kp_per_mps:g}, ki {s.driver.ki_per_m:g}, kd {s.driver.kd_s_per_m:g}, "
@@ -287,6 +287,29 @@ def _vehicle_section(outcome: RunOutcome) -> list[str]:
         ),
     ]
     return ["## Vehicle", "", *markdown_table(rows, ["", ""])]
+
+
+def _aux_text(spec, vehicle) -> str:
+    text = f"{spec.auxiliaries.power_w:g} W"
+    if spec.hvac is not None:
+        h = spec.hvac
+        hvac_w = float(vehicle.auxiliaries.power_w[0]) - spec.auxiliaries.power_w
+        text += (
+            f" + {hvac_w:.0f} W heating and cooling (outside {h.ambient_temp_c:g} C, cabin held at "
+            f"{h.cabin_setpoint_c:g} C)"
+        )
+    return text
+
+
+def _elevation_text(c) -> str:
+    """A cycle's height profile: where it starts, how far it climbs and descends, where it ends."""
+    profile_m = c.profile_m()
+    rise_m = np.diff(profile_m)
+    source = "from its elevation" if c.elevation_m is not None else "from its grade"
+    return (
+        f"climbs {rise_m[rise_m > 0].sum():.1f} m, descends {-rise_m[rise_m < 0].sum():.1f} m, ends "
+        f"{profile_m[-1]:+.1f} m from its start ({source})"
+    )
 
 
 def _cycle_section(outcome: RunOutcome) -> list[str]:
@@ -300,9 +323,11 @@ def _cycle_section(outcome: RunOutcome) -> list[str]:
             f"{c.speed_mps.max() * units.KMH_PER_MPS:.2f} / "
             f"{c.distance_m / max(c.duration_s, 1e-9) * units.KMH_PER_MPS:.2f} km/h",
         ),
-        ("Grade", "yes" if c.has_grade else "flat"),
+        ("Grade", _elevation_text(c) if c.has_grade else "flat"),
         ("Time steps", steps),
     ]
+    if c.aux_power_w is not None:
+        rows.insert(-1, ("Own auxiliary load (aux_power_w)", f"{c.aux_w.min():g} to {c.aux_w.max():g} W"))
     return ["## Cycle", "", *markdown_table(rows, ["", ""])]
 
 
@@ -418,7 +443,7 @@ def _ledger_section(outcome: RunOutcome, methods: list[str]) -> list[str]:
         ("kinetic_change_kwh", "Kinetic energy change"),
         ("aero_work_kwh", f"+ {aero} work"),
         ("rolling_work_kwh", f"+ {rolling} work"),
-        ("grade_work_kwh", "+ grade work"),
+        ("grade_work_kwh", "+ grade work (potential energy gained, m g dh)"),
         ("shortfall_energy_kwh", "- traction shortfall (not delivered)"),
         ("mechanical_residual_kwh", "Residual against the wheel energy"),
     ]:
