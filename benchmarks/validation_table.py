@@ -1,6 +1,7 @@
 """Validation figures, as docs/validation.md shows them: configs/focus.yaml on every bundled
 cycle, both engines; then the production configs on UDDS and HWFET beside their published label
-figures.
+figures; then their label figures by `evsim label` (combined MPGe and range) beside the published
+ones.
 
 python benchmarks/validation_table.py
 """
@@ -11,11 +12,10 @@ from tabulate import tabulate
 
 from evcli.inputs.cycles import bundled_cycle_names, resolve_cycle
 from evcli.inputs.spec import load_spec
+from evcli.studies.label import ADJUSTMENT_FACTOR, KWH_PER_GALLON_EQUIVALENT, label_of
 from evcli.studies.run import run_vehicle
 
 REPO = Path(__file__).resolve().parents[1]
-KWH_PER_GALLON_EQUIVALENT = 33.705  # EPA: the energy of a US gallon of gasoline, for MPGe
-LABEL_ADJUSTMENT = 0.7  # the factor from unadjusted to label MPGe that BEVs of these years took (docs/validation.md)
 
 # published label figures (adjusted, at the wall): MPGe city (UDDS), highway (HWFET), and where from
 PUBLISHED_LABEL_MPGE = {
@@ -27,6 +27,42 @@ PUBLISHED_LABEL_MPGE = {
     "leaf2013": (130, 102, "Nissan, 2013 (greencarreports.com, 2013-02: 130/102/115 MPGe)"),
     "bolt2017": (128, 110, "Chevrolet, 2016-09 (pushevs.com, 2016-09-13: 128/110/119 MPGe)"),
 }
+# the published combined label MPGe and range [mi] (the range as commonly quoted for each car's
+# label; not re-checked against the sources above)
+PUBLISHED_COMBINED = {"focus_electric2013": (105, 76), "leaf2013": (115, 75), "bolt2017": (119, 238)}
+
+
+def label_table() -> None:
+    """The production configs' label figures as `evsim label` gives them (backward and forward),
+    beside the published combined MPGe and range."""
+    rows = []
+    for config, (mpge, range_mi) in PUBLISHED_COMBINED.items():
+        outcome = label_of(load_spec(REPO / "configs" / f"{config}.yaml"), config)
+        figures = {m: outcome.figures(m)["combined"] for m in ("backward", "forward")}
+        b, f = figures["backward"], figures["forward"]
+        rows.append(
+            [
+                config,
+                f"{b['adjusted_wall_mpge']:.0f} / {f['adjusted_wall_mpge']:.0f}",
+                f"{mpge}",
+                f"{(f['adjusted_wall_mpge'] / mpge - 1) * 100:+.1f}",
+                f"{b['adjusted_range_mi']:.0f} / {f['adjusted_range_mi']:.0f}",
+                f"{range_mi}",
+                f"{(f['adjusted_range_mi'] / range_mi - 1) * 100:+.1f}",
+                "yes" if not outcome.problems else "no",
+            ]
+        )
+    headers = [
+        "config",
+        "combined MPGe (bwd / fwd)",
+        "label MPGe",
+        "fwd vs label %",
+        "combined range mi (bwd / fwd)",
+        "label range mi",
+        "fwd vs label %",
+        "valid",
+    ]
+    print(tabulate(rows, headers=headers, tablefmt="github", disable_numparse=True))
 
 
 def production_table() -> None:
@@ -40,7 +76,7 @@ def production_table() -> None:
             outcome = run_vehicle(spec, path, resolve_cycle(cycle))
             f, b = outcome.summary("forward"), outcome.summary("backward")
             label_wh_per_mi = KWH_PER_GALLON_EQUIVALENT * 1000.0 / label_mpge
-            unadjusted_wh_per_mi = label_wh_per_mi * LABEL_ADJUSTMENT
+            unadjusted_wh_per_mi = label_wh_per_mi * ADJUSTMENT_FACTOR
             wall_wh_per_mi = f["wall_consumption_wh_per_mi"]
             rows.append(
                 [
@@ -115,6 +151,8 @@ def main() -> None:
     focus_table()
     print()
     production_table()
+    print()
+    label_table()
 
 
 if __name__ == "__main__":

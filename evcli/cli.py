@@ -43,7 +43,7 @@ from evcli.outputs.run_report import fmt_figure, run_folder_files
 from evcli.outputs.sweep_report import write_sweep
 from evcli.studies.batch import DEFAULT_CYCLES, plan_batch, simulate_batch
 from evcli.studies.label import label_of
-from evcli.studies.range import cycle_sequence, range_test
+from evcli.studies.range import cycle_sequence, fully_charged, range_test
 from evcli.studies.run import run_vehicle
 from evcli.studies.sweep import (
     chunk_count,
@@ -247,6 +247,12 @@ def range_command(
             "or CSV paths.",
         ),
     ] = "udds",
+    full: Annotated[
+        bool,
+        typer.Option(
+            "--full", help="Start from the top of the SOC window (a full charge, as J1634 does), not the initial SOC."
+        ),
+    ] = False,
     out: OutOption = None,
     method: MethodOption = Method.both,
     force: ForceOption = False,
@@ -254,7 +260,7 @@ def range_command(
     no_plots: NoPlotsOption = False,
     executor: ExecutorOption = Executor.compiled,
 ) -> None:
-    """Drive a cycle again and again from the initial SOC until the vehicle can go no further (the
+    """Drive a cycle again and again from the initial SOC (or --full) until the vehicle can go no further (the
     SAE J1634 single-cycle test); write range.md, range.json and the SOC-vs-distance figure.
 
     The drive ends at the floor of the SOC window, or where the vehicle can no longer follow the
@@ -270,7 +276,7 @@ def range_command(
         target = out if out is not None else Path("outputs") / f"{config_path.stem}-range-{unit_name}"
         check_writable(target)
         _note_compiling(executor, quiet)
-        outcome = range_test(spec, config, sequence, method.engines, executor.value)
+        outcome = range_test(fully_charged(spec) if full else spec, config, sequence, method.engines, executor.value)
         written = write_folder(target, range_folder_files(outcome, plots=not no_plots), force=force)
     except EvsimError as exc:
         _fail(str(exc), exc.exit_code)

@@ -157,3 +157,14 @@ def test_simulate_is_used_once_per_engine(monkeypatch, focus):
     monkeypatch.setattr(range_module, "simulate", counting)
     range_module.range_test(focus, "focus", [resolve_cycle("udds")])
     assert calls == ["backward", "backward", "forward"]
+
+
+def test_full_starts_at_the_top_of_the_window(tmp_path, focus):
+    """--full: the drive starts from a full charge, so the usable energy is the whole window,
+    capacity x (soc_max - soc_min) for the constant battery."""
+    result = invoke("range", FOCUS_YAML, "--full", "--method", "backward", "-o", tmp_path / "r")
+    assert result.exit_code == 0, result.output
+    backward = json.loads((tmp_path / "r" / "range.json").read_text())["methods"]["backward"]
+    b = focus.battery
+    assert backward["usable_energy_kwh"] == pytest.approx(b.capacity_kwh * (b.soc_max_pct - b.soc_min_pct) / 100.0)
+    assert backward["repetitions"][0]["start_soc_pct"] == pytest.approx(b.soc_max_pct)

@@ -2,7 +2,7 @@
 log of time, latitude and longitude (optionally speed and elevation), made into a cycle of
 speed and elevation against time at 1 s.
 
-How a track becomes a cycle, step by step (docs/cycles.md says why):
+How a track becomes a cycle, step by step (docs/routes.md says why):
 
 1. **Points.** Every point of every segment of every track, in order, with its time; points
    that repeat the time before them are dropped; a point earlier than the one before it is an
@@ -40,7 +40,9 @@ from evcli.inputs.resources import csv_number, csv_rows, read_text
 EARTH_RADIUS_M = 6_371_008.8  # the IUGG mean radius: great circles on it are within 0.5 % of the ellipsoid's
 GRID_S = 1.0  # the cycle's sample step, as the standard cycles'
 GAP_S = 10.0  # points further apart than this are a gap in the logging, reported
-STOP_SPEED_MPS = 1.0  # slower than this (3.6 km/h) is a stop: GPS drift while parked, or a creep too slow to carry energy
+STOP_SPEED_MPS = (
+    1.0  # slower than this (3.6 km/h) is a stop: GPS drift while parked, or a creep too slow to carry energy
+)
 SMOOTH_M = 100.0  # default window of the elevation's moving average, along the road
 PROFILE_STEP_M = 1.0  # spacing of the distance grid the elevation is smoothed on
 MAX_TRACK_BYTES = 256_000_000

@@ -98,7 +98,8 @@ def label_markdown(outcome: LabelOutcome) -> str:
         f"- Combined: {CITY_SHARE:.0%} city, {1 - CITY_SHARE:.0%} highway; harmonic on MPGe and range, "
         "arithmetic on consumption (the same rule).",
         f"- MPGe: miles per {KWH_PER_GALLON_EQUIVALENT} kWh from the wall.",
-        "- Range: each cycle driven again and again from the initial SOC until the vehicle could go no further "
+        "- Range: each cycle driven again and again from a full charge (the top of the SOC window) until the "
+        "vehicle could go no further "
         f"(`evsim range`, the SAE J1634 single-cycle test). How each ended: {endings}.",
         "",
     ]  # fmt: skip

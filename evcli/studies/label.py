@@ -12,7 +12,8 @@
   usable energy covers at the combined consumption, ``1 / (0.55 / R_city + 0.45 / R_hwy)``.
 - **MPGe**: miles per 33.705 kWh, the energy of a US gallon of gasoline by the EPA's convention.
 - **Range**: the depletion drive of ``evsim range`` on UDDS and on HWFET (the J1634 single-cycle
-  test), unadjusted and adjusted.
+  test) from a full charge (the top of the config's SOC window, not its initial SOC), unadjusted
+  and adjusted.
 - **WLTP**: WLTC class 3b, consumption from the wall per 100 km and range by the same depletion
   drive; the WLTP applies no adjustment factor.
 
@@ -27,7 +28,7 @@ from evcli import units
 from evcli.engine.simulation import DEFAULT_EXECUTOR, METHODS
 from evcli.inputs.cycles import resolve_cycle
 from evcli.inputs.spec import VehicleSpec
-from evcli.studies.range import EngineRange, range_test
+from evcli.studies.range import EngineRange, fully_charged, range_test
 from evcli.studies.run import RunOutcome, run_vehicle
 
 ADJUSTMENT_FACTOR = 0.7  # the EPA's default derived five-cycle adjustment for BEVs (see the module docstring)
@@ -115,11 +116,12 @@ class LabelOutcome:
 
 
 def label_of(spec: VehicleSpec, config_label: str, methods=METHODS, executor: str = DEFAULT_EXECUTOR) -> LabelOutcome:
-    """The runs and depletion drives a label takes: UDDS, HWFET and WLTC class 3b, each once and
-    each to depletion, with each engine."""
+    """The runs and depletion drives a label takes: UDDS, HWFET and WLTC class 3b, each once from
+    the config's initial SOC and each to depletion from a full charge, with each engine."""
     runs, ranges = {}, {}
+    full = fully_charged(spec)
     for name, cycle_name in LABEL_CYCLES.items():
         cycle = resolve_cycle(cycle_name)
         runs[name] = run_vehicle(spec, config_label, cycle, methods, executor)
-        ranges[name] = range_test(spec, config_label, [cycle], methods, executor).engines
+        ranges[name] = range_test(full, config_label, [cycle], methods, executor).engines
     return LabelOutcome(spec, config_label, runs, ranges)

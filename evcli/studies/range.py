@@ -104,6 +104,11 @@ class RangeOutcome:
     engines: dict[str, EngineRange]
 
 
+def fully_charged(spec: VehicleSpec) -> VehicleSpec:
+    """``spec`` starting from the top of its SOC window: a full charge, as the J1634 test starts."""
+    return spec.with_values({"battery.initial_soc_pct": spec.battery.soc_max_pct})
+
+
 def cycle_sequence(text: str) -> list[DriveCycle]:
     """The cycles of ``udds`` or ``udds,hwfet`` (bundled names or CSV paths), in order."""
     names = [part.strip() for part in text.split(",")]
