@@ -44,7 +44,7 @@ from evcli.outputs.sweep_report import write_sweep
 from evcli.studies.batch import DEFAULT_CYCLES, plan_batch, simulate_batch
 from evcli.studies.label import label_of
 from evcli.studies.range import cycle_sequence, fully_charged, range_test
-from evcli.studies.run import run_vehicle
+from evcli.studies.run import check_driver_steps, run_vehicle
 from evcli.studies.sweep import (
     chunk_count,
     is_sweep,
@@ -376,7 +376,7 @@ def batch(
     methods = method.engines
     names = [name.strip() for name in cycles.split(",") if name.strip()]
     try:
-        plans = plan_batch(configs, names)
+        plans = plan_batch(configs, names, methods)
         for path, spec in {str(p.config_label): p.spec for p in plans}.items():
             _warn_about(spec, path)
         for cycle in {p.cycle.name: p.cycle for p in plans}.values():
@@ -553,6 +553,7 @@ def validate(
         try:
             path = resources.config_path(name)
             spec = load_spec(path)
+            check_driver_steps([spec], [str(path)])  # a forward run's step against its driver
         except EvsimError as exc:
             for problem in getattr(exc, "problems", [str(exc)]):  # every problem of a config, a line each
                 typer.echo(f"evsim: error: {problem}", err=True)

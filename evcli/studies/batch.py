@@ -11,12 +11,12 @@ from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from evcli.engine.simulation import DEFAULT_EXECUTOR
+from evcli.engine.simulation import DEFAULT_EXECUTOR, METHODS
 from evcli.errors import ConfigError, EvsimError
 from evcli.inputs.cycles import DriveCycle, resolve_cycle
 from evcli.inputs.resources import config_path
 from evcli.inputs.spec import VehicleSpec, load_spec
-from evcli.studies.run import RunOutcome, run_vehicles
+from evcli.studies.run import RunOutcome, check_driver_steps, run_vehicles
 
 DEFAULT_CYCLES = ("udds", "nedc", "wltp")
 
@@ -31,8 +31,9 @@ class PlannedRun:
     folder: str
 
 
-def plan_batch(config_args: Sequence[str], cycle_names: Sequence[str]) -> list[PlannedRun]:
-    """Validate every config and cycle before anything runs; the first problem is raised."""
+def plan_batch(config_args: Sequence[str], cycle_names: Sequence[str], methods=METHODS) -> list[PlannedRun]:
+    """Validate every config and cycle before anything runs (with ``methods``: a forward run's
+    step against its driver's stability too); the first problem is raised."""
     problems: list[str] = []
     specs: list[tuple[str, Path, VehicleSpec]] = []
     for arg in config_args:
@@ -67,6 +68,7 @@ def plan_batch(config_args: Sequence[str], cycle_names: Sequence[str]) -> list[P
             )
         stems[path.stem] = (label, path)
         unique_specs.append((label, path, spec))
+    check_driver_steps([spec for _, _, spec in unique_specs], [label for label, _, _ in unique_specs], methods)
     seen_cycles: dict[str, tuple[str, DriveCycle]] = {}
     for name, cycle in cycles:
         if cycle.name in seen_cycles and seen_cycles[cycle.name][1].content_hash() != cycle.content_hash():

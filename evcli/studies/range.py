@@ -33,6 +33,7 @@ from evcli.errors import CycleError, SimulationError
 from evcli.inputs.cycles import DriveCycle, joined, resolve_cycle
 from evcli.inputs.spec import VehicleSpec
 from evcli.physics import battery
+from evcli.studies.run import check_driver_steps
 
 MAX_REPETITIONS = 2_000  # a limit on the work one range test may ask for (the Focus takes ~17 UDDS)
 REPETITION_MARGIN = 1.25  # repetitions laid out beyond the estimate, for the forward engine's own consumption
@@ -129,6 +130,7 @@ def range_test(
     until every engine's drive has ended."""
     for cycle in cycles:
         _check_repeatable(cycle)
+    check_driver_steps([spec], [config_label], methods)
     unit = joined(cycles, "+".join(c.name for c in cycles))
     vehicle, driver, time_step_s = assemble([spec])
     b = vehicle.battery

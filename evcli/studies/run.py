@@ -8,9 +8,11 @@ import numpy as np
 
 from evcli.engine.assembly import assemble, kind_groups
 from evcli.engine.drive_quality import epa_band_mps
+from evcli.engine.driver_stability import unstable_step_problems
 from evcli.engine.simulation import DEFAULT_EXECUTOR, METHODS, BatchResult, cycle_grid, simulate
 from evcli.engine.totals import SHORTFALL_TOLERANCE_N
 from evcli.engine.validity import EPA_TOLERATED_EXCURSION_S, SHORTFALL_TOLERATED_S, always_defined, invalid_because
+from evcli.errors import ConfigError
 from evcli.inputs.cycles import DriveCycle
 from evcli.inputs.resources import readable
 from evcli.inputs.spec import VehicleSpec
@@ -66,12 +68,32 @@ def run_vehicle(
     return run_vehicles([spec], [config_label], cycle, methods, executor)[0]
 
 
+def check_driver_steps(specs, config_labels, methods=METHODS) -> None:
+    """A forward run at a step its driver's closed loop is not stable at is refused, before
+    anything runs (``engine.driver_stability``): a ConfigError naming the config, the step and
+    the largest stable one."""
+    if "forward" not in methods:
+        return
+    problems = []
+    for group in kind_groups(specs):
+        vehicle, driver, _ = assemble([specs[i] for i in group])
+        steps_s = np.array([specs[i].simulation.time_step_s for i in group])
+        for index, problem in zip(group, unstable_step_problems(vehicle, driver, steps_s), strict=True):
+            if problem is not None:
+                problems.append(f"{readable(config_labels[index])}: {problem}")
+    if problems:
+        more = f" (and {len(problems) - 1} more)" if len(problems) > 1 else ""
+        raise ConfigError(problems[0] + more)
+
+
 def run_vehicles(
     specs, config_labels, cycle: DriveCycle, methods=METHODS, executor: str = DEFAULT_EXECUTOR
 ) -> list[RunOutcome]:
     """Simulate several vehicles over one cycle together, one batch per method and group of
     shared kinds (the engines' batch dimension); each outcome is number for number that of its
-    own ``run_vehicle``."""
+    own ``run_vehicle``. A forward run at a step its driver is not stable at is refused
+    (:func:`check_driver_steps`)."""
+    check_driver_steps(specs, config_labels, methods)
     outcomes: list[RunOutcome | None] = [None] * len(specs)
     for group in kind_groups(specs):
         vehicle, driver, time_step_s = assemble([specs[i] for i in group])

@@ -21,6 +21,7 @@ import numpy as np
 from pydantic import BaseModel, ValidationError
 
 from evcli.engine.assembly import driver_records, is_table, spec_columns, spec_kinds, vehicle_records
+from evcli.engine.driver_stability import unstable_step_problems
 from evcli.engine.simulation import DEFAULT_EXECUTOR, cycle_grid, simulate
 from evcli.engine.validity import is_valid
 from evcli.errors import CycleError, SweepError
@@ -272,10 +273,42 @@ class SweepChunk:
 
 
 def sweep_variants(plan: SweepPlan) -> SweepVariants:
-    """Every variant of the plan, validated like a config."""
+    """Every variant of the plan, validated like a config (and, for a forward sweep, its step
+    against its driver's stability: ``engine.driver_stability``)."""
     table = variant_table(plan.varies, plan.samples, plan.seed)
     valid, problems = validate_variants(plan.spec, table)
+    if "forward" in plan.methods:
+        valid, problems = _check_driver_steps(plan.spec, table, valid, problems)
     return SweepVariants(table, valid, problems)
+
+
+def _variant_columns(base: dict, table: dict, index: np.ndarray) -> dict[str, np.ndarray]:
+    """The dotted-path columns of the variants ``index``: the base spec's, with the varied ones."""
+    columns = {k: np.repeat(v, len(index), axis=0) for k, v in base.items()}
+    columns.update({p: table[p][index] for p in table})
+    return columns
+
+
+def _check_driver_steps(spec: VehicleSpec, table, valid: np.ndarray, problems: list) -> tuple[np.ndarray, list]:
+    """The valid variants whose forward step their driver is not stable at, made invalid with the
+    reason; assembled in chunks, as the engines take them."""
+    good = np.flatnonzero(valid)
+    if not good.size:
+        return valid, problems
+    base = spec_columns([spec])
+    kinds = spec_kinds(spec)
+    found = dict(problems)
+    for first in range(0, len(good), CHUNK_VEHICLES["forward"]):
+        index = good[first : first + CHUNK_VEHICLES["forward"]]
+        columns = _variant_columns(base, table, index)
+        vehicle, driver = vehicle_records(columns, kinds), driver_records(columns, kinds)
+        for i, problem in zip(
+            index, unstable_step_problems(vehicle, driver, columns["simulation.time_step_s"]), strict=True
+        ):
+            if problem is not None:
+                valid[i] = False
+                found.setdefault(int(i), problem)
+    return valid, sorted(found.items())
 
 
 def sweep_chunks(plan: SweepPlan, variants: SweepVariants, keep_traces: bool, executor: str = DEFAULT_EXECUTOR):
@@ -289,8 +322,7 @@ def sweep_chunks(plan: SweepPlan, variants: SweepVariants, keep_traces: bool, ex
         chunk = CHUNK_VEHICLES[method]
         for first in range(0, len(good), chunk):
             index = good[first : first + chunk]
-            columns = {k: np.repeat(v, len(index), axis=0) for k, v in base.items()}
-            columns.update({p: variants.table[p][index] for p in variants.table})
+            columns = _variant_columns(base, variants.table, index)
             summary: dict[str, np.ndarray] = {}
             traces: list = [None] * len(index) if keep_traces else None
             for dt in np.unique(columns["simulation.time_step_s"]):  # a swept step runs as separate loops
