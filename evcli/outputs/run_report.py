@@ -141,6 +141,7 @@ def summary_document(outcome: RunOutcome) -> dict:
         "inputs": flatten_spec(outcome.spec),  # the resolved spec: every field, defaults filled in
         "valid": outcome.valid,
         "problems": outcome.problems,
+        "j2951": {"forward": {k: json_number(v) for k, v in j.items()}} if (j := outcome.j2951()) else {},
         "validity": {
             method: {"valid": outcome.method_valid(method), "problems": outcome.method_problems.get(method, [])}
             for method in outcome.results
@@ -385,6 +386,16 @@ def _soc_floor_section(outcome: RunOutcome, methods: list[str]) -> list[str]:
     ]
 
 
+J2951_ROWS = [  # (key of drive_quality.j2951_ratings, label, unit)
+    ("er_pct", "energy rating ER", "%"),
+    ("dr_pct", "distance rating DR", "%"),
+    ("eer_pct", "energy economy rating EER", "%"),
+    ("ascr_pct", "absolute speed change rating ASCR", "%"),
+    ("iwr_pct", "inertial work rating IWR", "%"),
+    ("rmsse_kmh", "RMS speed error RMSSE (10 Hz, smoothed)", "km/h"),
+]
+
+
 def _tracking_section(outcome: RunOutcome) -> list[str]:
     s = outcome.summary("forward")
     rows = [
@@ -399,7 +410,19 @@ def _tracking_section(outcome: RunOutcome) -> list[str]:
         ("Distance short of the schedule", f"{s['distance_short_km'] * 1000:.1f} m"),
         ("Battery at its power limit (eq. 15)", f"{s['battery_power_limited_s']:.1f} s"),
     ]
-    return ["## Forward tracking quality", "", *markdown_table(rows, ["", ""])]
+    j = outcome.j2951()
+    rows += [(f"SAE J2951 {label}", f"{fmt_figure(j[key], 2)} {unit}") for key, label, unit in J2951_ROWS]
+    return [
+        "## Forward tracking quality",
+        "",
+        *markdown_table(rows, ["", ""]),
+        "The J2951 ratings are (driven - schedule) / schedule. A positive IWR or ASCR means the driver accelerated "
+        "more, or more often, than the cycle asks (speed oscillation): inertial work the brakes or the regeneration "
+        "must take back.",
+        "EER is the change in traction energy per distance (before any regeneration) that the driving alone makes: "
+        "the driver's share of the forward - backward difference, not the vehicle's.",
+        "",
+    ]
 
 
 def _limits_section(outcome: RunOutcome, methods: list[str]) -> list[str]:

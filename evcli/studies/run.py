@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from evcli.engine.assembly import assemble, kind_groups
-from evcli.engine.drive_quality import epa_band_mps
+from evcli.engine.drive_quality import epa_band_mps, j2951_ratings, j2951_road_load
 from evcli.engine.driver_stability import unstable_step_problems
 from evcli.engine.simulation import DEFAULT_EXECUTOR, METHODS, BatchResult, cycle_grid, simulate
 from evcli.engine.totals import SHORTFALL_TOLERANCE_N
@@ -59,6 +59,15 @@ class RunOutcome:
 
     def method_valid(self, method: str) -> bool:
         return not self.method_problems.get(method)
+
+    def j2951(self) -> dict[str, float] | None:
+        """The forward trace's SAE J2951 ratings against the schedule it drove (None without a
+        forward result): ``drive_quality.j2951_ratings`` with this vehicle's road load."""
+        if "forward" not in self.results:
+            return None
+        trace = self.trace("forward")
+        vehicle, _, _ = assemble([self.spec])
+        return j2951_ratings(trace["time_s"], trace["speed_mps"], trace["target_speed_mps"], *j2951_road_load(vehicle))
 
 
 def run_vehicle(
