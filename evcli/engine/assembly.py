@@ -16,6 +16,8 @@ from collections.abc import Callable, Mapping, Sequence
 import numpy as np
 
 from evcli import units
+from evcli.control.lqr import speed_loop_gains
+from evcli.engine.driver_stability import pedal_authority_mps2
 from evcli.engine.records import PidDriver, Vehicle
 from evcli.errors import SimulationError
 from evcli.inputs.spec import KIND_SECTIONS, VehicleSpec, flatten_spec
@@ -212,7 +214,7 @@ def _soc_table_battery(c: Columns) -> SocTableBattery:
     )
 
 
-def _pid_driver(c: Columns) -> PidDriver:
+def _pid_driver(c: Columns, vehicle: Vehicle) -> PidDriver:
     return PidDriver(
         kp_per_mps=_col(c, "driver.kp_per_mps"),
         ki_per_m=_col(c, "driver.ki_per_m"),
@@ -221,7 +223,27 @@ def _pid_driver(c: Columns) -> PidDriver:
     )
 
 
-ASSEMBLY: dict[str, dict[str, Callable[[Columns], tuple]]] = {
+def _lqr_driver(c: Columns, vehicle: Vehicle) -> PidDriver:
+    """The LQR's gains for the vehicle it drives (its accelerator's authority), as the PI record
+    the drive takes (``control.lqr.speed_loop_gains``)."""
+    drive_mps2, _ = pedal_authority_mps2(vehicle)
+    kp, ki = speed_loop_gains(
+        drive_mps2,
+        _col(c, "driver.error_weight_per_mps2"),
+        _col(c, "driver.integral_weight_per_m2"),
+        _col(c, "driver.pedal_weight"),
+    )
+    return PidDriver(
+        kp_per_mps=kp,
+        ki_per_m=ki,
+        kd_s_per_m=np.zeros_like(kp),
+        feedforward=np.asarray(c["driver.feedforward"], dtype=bool).astype(float),
+    )
+
+
+# each kind's case: the columns of N vehicles -> their record (a driver's: the columns and the
+# records of the vehicles it drives, for a driver designed for its vehicle)
+ASSEMBLY: dict[str, dict[str, Callable[..., tuple]]] = {
     "road_load": {"physical": _physical_road_load, "coastdown": _coastdown_road_load},
     "transmission": {"fixed_ratio": _fixed_ratio_transmission},
     "motor": {
@@ -230,7 +252,7 @@ ASSEMBLY: dict[str, dict[str, Callable[[Columns], tuple]]] = {
         "efficiency_map": _efficiency_map_motor,
     },
     "battery": {"internal_resistance": _internal_resistance_battery, "soc_table": _soc_table_battery},
-    "driver": {"pid": _pid_driver},
+    "driver": {"pid": _pid_driver, "lqr": _lqr_driver},
     "charger": {"constant": _constant_charger, "power_table": _power_table_charger},
 }
 assert set(ASSEMBLY) == set(KIND_SECTIONS), "every section with kinds needs its assembly cases"
@@ -282,9 +304,11 @@ def _hvac_power_w(c: Columns) -> np.ndarray | float:
     )
 
 
-def driver_records(columns: Columns, kinds: Mapping[str, str]) -> tuple:
-    """The driver records of N vehicles (the driver is not part of the vehicle)."""
-    return _assemble("driver", kinds, columns)
+def driver_records(columns: Columns, kinds: Mapping[str, str], vehicle: Vehicle | None = None) -> tuple:
+    """The driver records of N vehicles (the driver is not part of the vehicle, but an LQR's
+    gains are designed for it: ``vehicle``, their records, assembled here if not given)."""
+    vehicle = vehicle_records(columns, kinds) if vehicle is None else vehicle
+    return ASSEMBLY["driver"][kinds["driver"]](columns, vehicle)
 
 
 def assemble(specs: Sequence[VehicleSpec]) -> tuple[Vehicle, tuple, float]:
@@ -294,7 +318,8 @@ def assemble(specs: Sequence[VehicleSpec]) -> tuple[Vehicle, tuple, float]:
     if any(spec_kinds(s) != kinds for s in specs):
         raise SimulationError("vehicles of one batch must share their component kinds (see kind_groups)")
     columns = spec_columns(specs)
-    return vehicle_records(columns, kinds), driver_records(columns, kinds), common_time_step_s(specs)
+    vehicle = vehicle_records(columns, kinds)
+    return vehicle, driver_records(columns, kinds, vehicle), common_time_step_s(specs)
 
 
 def common_time_step_s(specs: Sequence[VehicleSpec]) -> float:

@@ -458,6 +458,19 @@ class PidDriverSpec(SpecModel):
     feedforward: StrictBool = Field(description="Add the pedal that the cycle's own demand needs (anticipation)")
 
 
+class LqrDriverSpec(SpecModel):
+    """A linear-quadratic regulator on the speed error and its integral (the paper's alternative
+    to its PID, section 2.2.2): its gains are designed for the vehicle it drives by the Riccati
+    equation from these weights (``control.lqr``), then applied with the PID's pedal limits and
+    anti-windup (a PI law: no derivative)."""
+
+    kind: Literal["lqr"]
+    error_weight_per_mps2: Positive = Field(le=1e6, description="Q on the squared speed error [1/(m/s)^2]")
+    integral_weight_per_m2: NonNegative = Field(le=1e6, description="Q on the squared integrated error [1/m^2]")
+    pedal_weight: Positive = Field(le=1e6, description="R on the squared pedal command [-]")
+    feedforward: StrictBool = Field(description="Add the pedal that the cycle's own demand needs (anticipation)")
+
+
 class ConstantChargerSpec(SpecModel):
     """The charger between the wall and the battery, of one efficiency (not in the paper)."""
 
@@ -501,7 +514,7 @@ KINDS: dict[str, dict[str, type[SpecModel]]] = {
         "efficiency_map": EfficiencyMapMotorSpec,
     },
     "battery": {"internal_resistance": InternalResistanceBatterySpec, "soc_table": SocTableBatterySpec},
-    "driver": {"pid": PidDriverSpec},
+    "driver": {"pid": PidDriverSpec, "lqr": LqrDriverSpec},
     "charger": {"constant": ConstantChargerSpec, "power_table": PowerTableChargerSpec},
 }
 KIND_SECTIONS = tuple(KINDS)

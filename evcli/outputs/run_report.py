@@ -281,13 +281,21 @@ def _vehicle_section(outcome: RunOutcome) -> list[str]:
             f"{s.battery.initial_soc_pct:g} % / {s.battery.soc_min_pct:g}-{s.battery.soc_max_pct:g} %",
         ),
         ("Auxiliary load", _aux_text(s, vehicle)),
-        (
-            "Driver",
-            f"PID kp {s.driver.kp_per_mps:g}, ki {s.driver.ki_per_m:g}, kd {s.driver.kd_s_per_m:g}, "
-            f"feed-forward {'on' if s.driver.feedforward else 'off'}",
-        ),
+        ("Driver", _driver_text(s)),
     ]
     return ["## Vehicle", "", *markdown_table(rows, ["", ""])]
+
+
+def _driver_text(spec) -> str:
+    d = spec.driver
+    feedforward = f"feed-forward {'on' if d.feedforward else 'off'}"
+    if d.kind == "pid":
+        return f"PID kp {d.kp_per_mps:g}, ki {d.ki_per_m:g}, kd {d.kd_s_per_m:g}, {feedforward}"
+    gains = assemble([spec])[1]
+    return (
+        f"LQR (Q error {d.error_weight_per_mps2:g}, Q integral {d.integral_weight_per_m2:g}, R {d.pedal_weight:g}): "
+        f"kp {float(gains.kp_per_mps[0]):.4g}, ki {float(gains.ki_per_m[0]):.4g}, {feedforward}"
+    )
 
 
 def _aux_text(spec, vehicle) -> str:

@@ -301,7 +301,8 @@ def _check_driver_steps(spec: VehicleSpec, table, valid: np.ndarray, problems: l
     for first in range(0, len(good), CHUNK_VEHICLES["forward"]):
         index = good[first : first + CHUNK_VEHICLES["forward"]]
         columns = _variant_columns(base, table, index)
-        vehicle, driver = vehicle_records(columns, kinds), driver_records(columns, kinds)
+        vehicle = vehicle_records(columns, kinds)
+        driver = driver_records(columns, kinds, vehicle)
         for i, problem in zip(
             index, unstable_step_problems(vehicle, driver, columns["simulation.time_step_s"]), strict=True
         ):
@@ -328,7 +329,8 @@ def sweep_chunks(plan: SweepPlan, variants: SweepVariants, keep_traces: bool, ex
             for dt in np.unique(columns["simulation.time_step_s"]):  # a swept step runs as separate loops
                 mine = columns["simulation.time_step_s"] == dt
                 sub = {k: v[mine] for k, v in columns.items()}
-                vehicle, driver = vehicle_records(sub, kinds), driver_records(sub, kinds)
+                vehicle = vehicle_records(sub, kinds)
+                driver = driver_records(sub, kinds, vehicle)
                 grid = cycle_grid(method, plan.cycle, float(dt))
                 result = simulate(method, vehicle, driver, grid, keep_traces, executor)
                 for key, values in result.summary.items():

@@ -1,0 +1,51 @@
+"""The linear-quadratic regulator: the state feedback u = -K x that minimises the integral of
+x' Q x + u' R u for x' = A x + B u (paper section 2.2.2 and its Figures 5-6, after its ref. [29]).
+
+K = R^-1 B' P, with P the stabilising solution of the continuous algebraic Riccati equation
+A' P + P A - P B R^-1 B' P + Q = 0, found from the stable eigenvectors of the Hamiltonian matrix
+[[A, -B R^-1 B'], [-Q, -A']] (A. J. Laub, "A Schur method for solving algebraic Riccati
+equations", IEEE Trans. Autom. Control 24 (1979) 913-921): a few lines of numpy for the two-state
+loops here, so no solver library is needed. Numpy only, at assembly (not in the drive loop).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def lqr_gain(a, b, q, r) -> np.ndarray:
+    """K of the LQR for each of a stack of systems: ``a`` (..., n, n), ``b`` (..., n, m), ``q``
+    (..., n, n), ``r`` (..., m, m); returns (..., m, n)."""
+    a, b, q, r = (np.asarray(x, dtype=float) for x in (a, b, q, r))
+    n = a.shape[-1]
+    r_inv = np.linalg.inv(r)
+    b_t = np.swapaxes(b, -1, -2)
+    hamiltonian = np.concatenate(
+        (np.concatenate((a, -b @ r_inv @ b_t), axis=-1), np.concatenate((-q, -np.swapaxes(a, -1, -2)), axis=-1)),
+        axis=-2,
+    )
+    values, vectors = np.linalg.eig(hamiltonian)
+    order = np.argsort(values.real, axis=-1)[..., :n]  # the n stable eigenvalues (negative real parts)
+    stable = np.take_along_axis(vectors, order[..., None, :], axis=-1)
+    p = np.real(stable[..., n:, :] @ np.linalg.inv(stable[..., :n, :]))
+    return r_inv @ b_t @ p
+
+
+def speed_loop_gains(authority_mps2, error_weight_per_mps2, integral_weight_per_m2, pedal_weight):
+    """(k_p [pedal per m/s], k_i [pedal per m]) of the LQR on the speed error e and its integral:
+    the state x = (integral of e, e), x' = (e, -b u) for a pedal u that accelerates the vehicle by
+    ``b`` [m/s^2] a unit (the road load's slope with speed, a few hundredths per second, is left
+    out: it is small against the loop's bandwidth), Q = diag(integral weight, error weight), R =
+    the pedal weight. The law u = -K x is then u = k_p e + k_i integral(e): a PI controller whose
+    gains the Riccati equation chooses."""
+    b = np.asarray(authority_mps2, dtype=float)
+    shape = b.shape
+    q_i, q_e, r = (np.broadcast_to(np.asarray(x, dtype=float), shape) for x in
+                   (integral_weight_per_m2, error_weight_per_mps2, pedal_weight))  # fmt: skip
+    a = np.broadcast_to(np.array([[0.0, 1.0], [0.0, 0.0]]), (*shape, 2, 2))
+    b_matrix = np.zeros((*shape, 2, 1))
+    b_matrix[..., 1, 0] = -b
+    q = np.zeros((*shape, 2, 2))
+    q[..., 0, 0], q[..., 1, 1] = q_i, q_e
+    k = lqr_gain(a, b_matrix, q, r[..., None, None])
+    return -k[..., 0, 1], -k[..., 0, 0]

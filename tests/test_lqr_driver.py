@@ -1,0 +1,67 @@
+"""The LQR driver (`driver.kind: lqr`): its gains from the Riccati equation, checked against the
+paper's published gain and against the double integrator's closed form; driving the Focus."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from evcli.control.lqr import lqr_gain, speed_loop_gains
+from evcli.engine.assembly import assemble
+from evcli.engine.driver_stability import pedal_authority_mps2
+from evcli.inputs.cycles import resolve_cycle
+from evcli.studies.run import run_vehicle
+from tests.conftest import FOCUS_YAML, invoke
+
+LQR = {"kind": "lqr", "error_weight_per_mps2": 0.25, "integral_weight_per_m2": 0.04, "pedal_weight": 1.0}
+
+
+def with_lqr(spec, **weights):
+    data = spec.model_dump()
+    data["driver"] = {**LQR, "feedforward": False, **weights}
+    return type(spec).model_validate(data)
+
+
+def test_the_papers_lqr_gain():
+    """The paper's Figure 5 system (A = [1, 0; 2, 0], B = [1; 0], C = [0, 1]) with Q = 1000 C'C
+    and R = 1 gives its published K = [12.2912, 31.6228]."""
+    a = np.array([[1.0, 0.0], [2.0, 0.0]])
+    b = np.array([[1.0], [0.0]])
+    c = np.array([[0.0, 1.0]])
+    k = lqr_gain(a, b, 1000.0 * c.T @ c, np.eye(1))
+    np.testing.assert_allclose(k, [[12.2912, 31.6228]], atol=5e-5)
+
+
+def test_the_speed_loop_gains_by_closed_form():
+    """For x = (integral of e, e), x' = (e, -b u): k_i = sqrt(q_i / r), k_p = sqrt(q_e / r + 2 k_i / b)
+    (the double integrator's Riccati solution with the input scaled by b)."""
+    b = np.array([2.0, 3.355, 5.0])
+    kp, ki = speed_loop_gains(b, 0.25, 0.04, 2.0)
+    np.testing.assert_allclose(ki, np.sqrt(0.04 / 2.0), rtol=1e-10)
+    np.testing.assert_allclose(kp, np.sqrt(0.25 / 2.0 + 2.0 * np.sqrt(0.04 / 2.0) / b), rtol=1e-10)
+
+
+def test_the_lqr_drives_the_focus(focus):
+    """The Focus with an LQR driver follows UDDS (a valid result) and its gains are those of the
+    closed form for its accelerator's authority."""
+    spec = with_lqr(focus)
+    vehicle, driver, _ = assemble([spec])
+    b = float(pedal_authority_mps2(vehicle)[0][0])
+    assert float(driver.kp_per_mps[0]) == pytest.approx(np.sqrt(0.25 + 2.0 * 0.2 / b), rel=1e-10)
+    assert float(driver.ki_per_m[0]) == pytest.approx(0.2, rel=1e-10)
+    outcome = run_vehicle(spec, "lqr", resolve_cycle("udds"))
+    assert outcome.valid, outcome.problems
+    forward, backward = outcome.summary("forward"), outcome.summary("backward")
+    assert forward["net_battery_energy_kwh"] == pytest.approx(backward["net_battery_energy_kwh"], rel=0.02)
+
+
+def test_an_lqr_config_validates_and_reports(tmp_path):
+    text = FOCUS_YAML.read_text()
+    start = text.index("driver:")
+    end = text.index("\n\n", start) if "\n\n" in text[start:] else len(text)
+    block = "driver:\n" + "".join(f"  {k}: {v}\n" for k, v in {**LQR, "feedforward": "false"}.items())
+    config = tmp_path / "lqr.yaml"
+    config.write_text(text[:start] + block + text[end:])
+    result = invoke("run", config, "--cycle", "ece15", "-o", tmp_path / "r")
+    assert result.exit_code == 0, result.output
+    assert "LQR (Q error 0.25" in (tmp_path / "r" / "report.md").read_text()
