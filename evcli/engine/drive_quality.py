@@ -97,7 +97,7 @@ def j2951_ratings(time_s, driven_mps, schedule_mps, f0_n, f1_n_per_mps, f2_n_per
     return {
         "er_pct": er,
         "dr_pct": dr,
-        "eer_pct": (1.0 - (1.0 + dr / 100.0) / (1.0 + er / 100.0)) * 100.0,
+        "eer_pct": (1.0 - (1.0 + dr / 100.0) / (1.0 + er / 100.0)) * 100.0 if er != -100.0 else float("nan"),
         "ascr_pct": rating("asc_mps"),
         "iwr_pct": rating("iw_j"),
         "rmsse_kmh": float(np.sqrt(np.mean((driven - target) ** 2))) * units.KMH_PER_MPS,

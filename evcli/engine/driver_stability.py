@@ -12,7 +12,7 @@ state (speed error, its integral, the error of the step before), one step is the
      [dt,                                 1,          0   ],
      [1,                                  0,          0   ]]
 
-and the loop is stable when every eigenvalue lies inside the unit circle, for the accelerator's
+and the loop is stable when no eigenvalue lies outside the unit circle, for the accelerator's
 ``b`` and the brake's (the integral's row is left out when k_i = 0: it then feeds nothing back).
 The largest stable step is the first step, from a millisecond up, at which an eigenvalue
 reaches the circle.
@@ -57,8 +57,11 @@ def spectral_radius(driver, authority_mps2: np.ndarray, time_step_s: np.ndarray)
     return np.abs(np.linalg.eigvals(step)).max(axis=-1)
 
 
+MARGINAL = 1e-9  # an eigenvalue of magnitude 1 (a loop with no gain: it never moves) does not grow
+
+
 def _stable(driver, authorities, time_step_s) -> np.ndarray:
-    return np.logical_and.reduce([spectral_radius(driver, b, time_step_s) < 1.0 for b in authorities])
+    return np.logical_and.reduce([spectral_radius(driver, b, time_step_s) <= 1.0 + MARGINAL for b in authorities])
 
 
 def largest_stable_step_s(vehicle: Vehicle, driver) -> np.ndarray:
