@@ -8,7 +8,7 @@ from evcli import __version__
 from evcli.inputs.resources import printable
 from evcli.inputs.spec import flatten_spec
 from evcli.outputs.folders import LABEL_SCHEMA
-from evcli.outputs.run_report import fmt_figure, json_number, markdown_table
+from evcli.outputs.run_report import fmt_figure, json_number, markdown_table, vehicle_document
 from evcli.studies.label import ADJUSTMENT_FACTOR, CITY_SHARE, KWH_PER_GALLON_EQUIVALENT, LABEL_CYCLES, LabelOutcome
 
 # (section, key, label, unit, decimals) of the US table
@@ -39,11 +39,7 @@ def label_document(outcome: LabelOutcome) -> dict:
     return {
         "schema": LABEL_SCHEMA,
         "evsim_version": __version__,
-        "vehicle": {
-            "name": outcome.spec.name,
-            "config": outcome.config_label,
-            "config_sha256": outcome.spec.content_hash(),
-        },
+        "vehicle": vehicle_document(outcome.spec, outcome.config_label),
         "cycles": LABEL_CYCLES,
         "rules": {
             "adjustment_factor": ADJUSTMENT_FACTOR,

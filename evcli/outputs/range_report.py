@@ -8,7 +8,7 @@ from evcli import __version__, units
 from evcli.inputs.resources import printable
 from evcli.inputs.spec import flatten_spec
 from evcli.outputs.folders import RANGE_SCHEMA
-from evcli.outputs.run_report import fmt_figure, json_number, markdown_table
+from evcli.outputs.run_report import fmt_figure, json_number, markdown_table, vehicle_document
 from evcli.studies.range import EngineRange, RangeOutcome
 
 RANGE_FIGURE = "soc_distance.png"
@@ -47,11 +47,7 @@ def range_document(outcome: RangeOutcome) -> dict:
     return {
         "schema": RANGE_SCHEMA,
         "evsim_version": __version__,
-        "vehicle": {
-            "name": outcome.spec.name,
-            "config": outcome.config_label,
-            "config_sha256": outcome.spec.content_hash(),
-        },
+        "vehicle": vehicle_document(outcome.spec, outcome.config_label),
         "repetition": {
             "cycles": unit.name,
             "sha256": unit.content_hash(),

@@ -120,17 +120,18 @@ def trace_csv(columns: dict[str, np.ndarray]) -> str:
     return buffer.getvalue()
 
 
+def vehicle_document(spec, config_label: str) -> dict:
+    """Which vehicle a result is of: its name, its config and the SHA-256 of its resolved spec."""
+    return {"name": spec.name, "config": config_label, "config_sha256": spec.content_hash()}
+
+
 def summary_document(outcome: RunOutcome) -> dict:
     """The machine-readable summary (summary.json)."""
     cycle = outcome.cycle
     return {
         "schema": RUN_SCHEMA,
         "evsim_version": __version__,
-        "vehicle": {
-            "name": outcome.spec.name,
-            "config": outcome.config_label,
-            "config_sha256": outcome.spec.content_hash(),
-        },
+        "vehicle": vehicle_document(outcome.spec, outcome.config_label),
         "cycle": {
             "name": cycle.name,
             "sha256": cycle.content_hash(),
