@@ -36,7 +36,7 @@ C = np.array([0.0, 1.0])
 K_PAPER = np.array([12.2912, 31.6228])
 N_PAPER = 31.6228
 PID_PAPER = (0.00012, 0.00047, 0.000068)  # P, I, D
-LQR_WEIGHTS = {"error_weight_per_mps2": 0.25, "integral_weight_per_m2": 0.04, "pedal_weight": 1.0}
+LQR_WEIGHTS = {"error_weight_per_mps2": 0.25, "integral_weight_per_m2": 0.04, "pedal_weight_per_frac2": 1.0}
 STEP_FROM_KMH, STEP_TO_KMH = 50.0, 55.0
 STEP_AT_S = 20.0  # after 20 s at 50 km/h the vehicle is steady there
 

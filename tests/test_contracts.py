@@ -18,7 +18,7 @@ from hypothesis import strategies as st
 
 from evcli import units
 from evcli.control.pid import pid_pedal
-from evcli.engine.assembly import ASSEMBLY, spec_columns, spec_kinds, vehicle_records
+from evcli.engine.assembly import ASSEMBLY, driver_records, spec_columns, spec_kinds, vehicle_records
 from evcli.engine.records import Vehicle as VehicleRecords
 from evcli.engine.step import vehicle_at_step
 from evcli.inputs.cycles import resolve_cycle
@@ -46,6 +46,11 @@ EXAMPLES["charger", "power_table"] = lambda: variant(
     load_spec(FOCUS_YAML),
     charger={"kind": "power_table", "power_kw": [3.3, 6.6], "efficiency_pct": [85.0, 90.0], "charging_power_kw": 6.6},
 )
+EXAMPLES["driver", "lqr"] = lambda: variant(
+    load_spec(FOCUS_YAML),
+    driver={"kind": "lqr", "error_weight_per_mps2": 0.25, "integral_weight_per_m2": 0.04,
+            "pedal_weight_per_frac2": 1.0, "feedforward": False},
+)  # fmt: skip
 KIND_CASES = [
     pytest.param(section, kind, id=f"{section}:{kind}") for section, members in KINDS.items() for kind in members
 ]
@@ -171,7 +176,7 @@ def test_regen_fade_is_a_continuous_share():
 @pytest.mark.parametrize(("section", "kind"), [c for c in KIND_CASES if c.values[0] == "driver"])
 def test_driver_pedal_stays_in_range_and_does_not_wind_up(section, kind):
     spec = EXAMPLES[(section, kind)]()
-    driver = ASSEMBLY[section][kind](spec_columns([spec]))
+    driver = driver_records(spec_columns([spec]), spec_kinds(spec))
     errors = np.linspace(-30.0, 30.0, 61)
     pedal, integral = pid_pedal(driver, errors, np.zeros_like(errors), np.zeros_like(errors), 0.0, 0.1)
     assert np.all(np.abs(pedal) <= 1.0)

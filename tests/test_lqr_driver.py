@@ -13,7 +13,7 @@ from evcli.inputs.cycles import resolve_cycle
 from evcli.studies.run import run_vehicle
 from tests.conftest import FOCUS_YAML, invoke
 
-LQR = {"kind": "lqr", "error_weight_per_mps2": 0.25, "integral_weight_per_m2": 0.04, "pedal_weight": 1.0}
+LQR = {"kind": "lqr", "error_weight_per_mps2": 0.25, "integral_weight_per_m2": 0.04, "pedal_weight_per_frac2": 1.0}
 
 
 def with_lqr(spec, **weights):

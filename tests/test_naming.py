@@ -1,7 +1,7 @@
 """Every numeric config field and every trace column carries its unit in its name."""
 
 import re
-from typing import get_origin
+from typing import get_args, get_origin
 
 from pydantic import BaseModel
 
@@ -10,9 +10,9 @@ from evcli.inputs.spec import KINDS, VehicleSpec
 
 UNIT_SUFFIX = re.compile(
     r"_(kg|m|m2|s|kmh|rpm|ah|mps|mps2|n|nm|w|kw|kwh|v|a|ohm|pct|frac|rad_s|kg_m2|kg_m3|w_per_nm2|w_per_rad_s|"
-    r"w_per_rad3_s3|per_mps|per_m|s_per_m)$"
+    r"w_per_rad3_s3|per_mps|per_m|s_per_m|c|w_per_k|per_mps2|per_m2|per_frac2)$"
 )
-DIMENSIONLESS = re.compile(r"_(coefficient|ratio|scale)$")
+DIMENSIONLESS = re.compile(r"_(coefficient|ratio|scale|cop)$")
 
 
 def _numeric_fields(model: type[BaseModel], prefix=""):
@@ -20,6 +20,9 @@ def _numeric_fields(model: type[BaseModel], prefix=""):
     section that comes in kinds."""
     for name, field in model.model_fields.items():
         annotation = field.annotation
+        optional = [a for a in get_args(annotation) if a is not type(None)]
+        if len(optional) == 1 and isinstance(optional[0], type) and issubclass(optional[0], BaseModel):
+            annotation = optional[0]  # an optional section (hvac): its fields
         if name in KINDS and not prefix:
             for member in KINDS[name].values():
                 yield from _numeric_fields(member, f"{name}.")

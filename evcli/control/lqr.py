@@ -31,7 +31,7 @@ def lqr_gain(a, b, q, r) -> np.ndarray:
     return r_inv @ b_t @ p
 
 
-def speed_loop_gains(authority_mps2, error_weight_per_mps2, integral_weight_per_m2, pedal_weight):
+def speed_loop_gains(authority_mps2, error_weight_per_mps2, integral_weight_per_m2, pedal_weight_per_frac2):
     """(k_p [pedal per m/s], k_i [pedal per m]) of the LQR on the speed error e and its integral:
     the state x = (integral of e, e), x' = (e, -b u) for a pedal u that accelerates the vehicle by
     ``b`` [m/s^2] a unit (the road load's slope with speed, a few hundredths per second, is left
@@ -41,7 +41,7 @@ def speed_loop_gains(authority_mps2, error_weight_per_mps2, integral_weight_per_
     b = np.asarray(authority_mps2, dtype=float)
     shape = b.shape
     q_i, q_e, r = (np.broadcast_to(np.asarray(x, dtype=float), shape) for x in
-                   (integral_weight_per_m2, error_weight_per_mps2, pedal_weight))  # fmt: skip
+                   (integral_weight_per_m2, error_weight_per_mps2, pedal_weight_per_frac2))  # fmt: skip
     a = np.broadcast_to(np.array([[0.0, 1.0], [0.0, 0.0]]), (*shape, 2, 2))
     b_matrix = np.zeros((*shape, 2, 1))
     b_matrix[..., 1, 0] = -b

@@ -231,7 +231,7 @@ def _lqr_driver(c: Columns, vehicle: Vehicle) -> PidDriver:
         drive_mps2,
         _col(c, "driver.error_weight_per_mps2"),
         _col(c, "driver.integral_weight_per_m2"),
-        _col(c, "driver.pedal_weight"),
+        _col(c, "driver.pedal_weight_per_frac2"),
     )
     return PidDriver(
         kp_per_mps=kp,

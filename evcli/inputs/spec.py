@@ -467,7 +467,9 @@ class LqrDriverSpec(SpecModel):
     kind: Literal["lqr"]
     error_weight_per_mps2: Positive = Field(le=1e6, description="Q on the squared speed error [1/(m/s)^2]")
     integral_weight_per_m2: NonNegative = Field(le=1e6, description="Q on the squared integrated error [1/m^2]")
-    pedal_weight: Positive = Field(le=1e6, description="R on the squared pedal command [-]")
+    pedal_weight_per_frac2: Positive = Field(
+        le=1e6, description="R on the squared pedal command [1/(pedal fraction)^2]"
+    )
     feedforward: StrictBool = Field(description="Add the pedal that the cycle's own demand needs (anticipation)")
 
 

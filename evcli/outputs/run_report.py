@@ -294,8 +294,9 @@ def _driver_text(spec) -> str:
         return f"PID kp {d.kp_per_mps:g}, ki {d.ki_per_m:g}, kd {d.kd_s_per_m:g}, {feedforward}"
     gains = assemble([spec])[1]
     return (
-        f"LQR (Q error {d.error_weight_per_mps2:g}, Q integral {d.integral_weight_per_m2:g}, R {d.pedal_weight:g}): "
-        f"kp {float(gains.kp_per_mps[0]):.4g}, ki {float(gains.ki_per_m[0]):.4g}, {feedforward}"
+        f"LQR (Q error {d.error_weight_per_mps2:g}, Q integral {d.integral_weight_per_m2:g}, "
+        f"R {d.pedal_weight_per_frac2:g}): kp {float(gains.kp_per_mps[0]):.4g}, "
+        f"ki {float(gains.ki_per_m[0]):.4g}, {feedforward}"
     )
 
 
