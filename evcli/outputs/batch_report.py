@@ -15,6 +15,7 @@ from pathlib import Path
 from tabulate import tabulate
 
 from evcli import __version__, interrupts
+from evcli.engine.drive_quality import J2951_RATINGS
 from evcli.outputs.folders import BATCH_SCHEMA, write_files
 from evcli.outputs.run_report import run_folder_files, summary_document
 from evcli.studies.batch import PlannedRun
@@ -104,9 +105,14 @@ def _fwd_bwd_pct(document: dict) -> float | None:
     return (fwd / back - 1.0) * 100.0 if back else None
 
 
+def _rating_text(value) -> str:
+    return "" if value is None else f"{value:+.2f}"
+
+
 def summary_table(documents: list[dict]) -> str:
     """The batch's one table (markdown): a row per run and method."""
-    headers = ["vehicle", "cycle", "method", *(title for _, title, _ in TABLE_COLUMNS), "fwd-bwd net %", "valid"]
+    headers = ["vehicle", "cycle", "method", *(title for _, title, _ in TABLE_COLUMNS), "fwd-bwd net %",
+               "J2951 EER %", "J2951 IWR %", "valid"]  # fmt: skip
     rows = []
     for d in documents:
         difference = _fwd_bwd_pct(d)
@@ -119,6 +125,7 @@ def summary_table(documents: list[dict]) -> str:
                     method,
                     *cells,
                     "n/a" if difference is None else f"{difference:+.2f}",
+                    *(_rating_text(_j2951(d, method).get(k)) for k in ("eer_pct", "iwr_pct")),
                     "yes" if d["validity"][method]["valid"] else "no",
                 ]
             )
@@ -143,11 +150,19 @@ def _summary_markdown(documents: list[dict], figures: list[str] = ()) -> str:
     return "\n".join(lines)
 
 
+def _j2951(document: dict, method: str) -> dict:
+    """A run's J2951 ratings of one method (a forward run's; none for backward)."""
+    return document.get("j2951", {}).get(method) or {}
+
+
 def _summary_csv(documents: list[dict]) -> str:
     metrics = list(documents[0]["methods"][next(iter(documents[0]["methods"]))])
     buffer = io.StringIO()
     writer = csv.writer(buffer, lineterminator="\n")
-    writer.writerow(["folder", "vehicle", "config", "cycle", "method", "valid", "fwd_bwd_net_energy_pct", *metrics])
+    ratings = [f"j2951_{key}" for key in J2951_RATINGS]
+    writer.writerow(
+        ["folder", "vehicle", "config", "cycle", "method", "valid", "fwd_bwd_net_energy_pct", *metrics, *ratings]
+    )
     for d in documents:
         difference = _fwd_bwd_pct(d)
         for method, m in d["methods"].items():
@@ -161,6 +176,7 @@ def _summary_csv(documents: list[dict]) -> str:
                     d["validity"][method]["valid"],
                     "" if difference is None else repr(difference),
                     *("" if m[k] is None else repr(m[k]) for k in metrics),
+                    *("" if _j2951(d, method).get(k) is None else repr(_j2951(d, method)[k]) for k in J2951_RATINGS),
                 ]
             )
     return buffer.getvalue()
