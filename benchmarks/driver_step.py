@@ -10,7 +10,7 @@ figure docs/figures/driver_step.png.
    same system, both for a unit step of r, integrated with RK4 at 1 ms.
 2. Each bundled config driven forward by evsim's own engine from a steady 50 km/h to a step of
    55 km/h (small enough that the pedal stays off its limits), with its PID and with the LQR of
-   LQR_WEIGHTS designed for it.
+   LQR_WEIGHTS designed for it, both without feed-forward (the feedback loops themselves).
 """
 
 from __future__ import annotations
@@ -98,7 +98,7 @@ def vehicle_responses():
     cycle = DriveCycle("step", time_s, target_kmh / 3.6, np.zeros_like(time_s))
     out = {}
     for path in sorted((REPO / "configs").glob("*.yaml")):
-        spec = load_spec(path)
+        spec = load_spec(path).with_values({"driver.feedforward": False})  # the feedback alone
         data = spec.model_dump()
         data["driver"] = {"kind": "lqr", **LQR_WEIGHTS, "feedforward": False}
         traces = {}

@@ -61,7 +61,7 @@ driver:
   kp_per_mps: 0.5                       # assumed: as configs/focus.yaml
   ki_per_m: 0.2
   kd_s_per_m: 0.02
-  feedforward: false
+  feedforward: true                     # the cycle's own demand as a pedal: forward within 0.6 % of backward on every bundled cycle, the PID alone up to 3.4 % on NYCC, its own speed oscillation (docs/drive-quality.md)
 
 charger:
   kind: constant
