@@ -239,3 +239,15 @@ def test_units_of_the_import_summary():
     assert rows["duration"] == "514 s"
     km = imported.cycle.distance_m / units.M_PER_KM
     assert f"{km:.3f} km" in rows["distance (track, cycle)"]
+
+
+def test_a_track_that_never_moves_is_a_standstill_cycle(tmp_path):
+    """A log of a parked car: GPS drift below the stop speed, heights wandering: the cycle stands
+    still at its first height (no climb at a standstill), and runs."""
+    time_s = np.arange(0.0, 60.0)
+    rows = [f"{t:g},{45.0 + 0.2 * np.sin(t) / M_PER_DEG:.10f},14.0,{300.0 + 2.0 * np.sin(t / 3.0):.3f}" for t in time_s]
+    (tmp_path / "parked.csv").write_text("time_s,latitude_deg,longitude_deg,elevation_m\n" + "\n".join(rows) + "\n")
+    imported = track_to_cycle(read_track(tmp_path / "parked.csv"), "parked")
+    assert np.all(imported.cycle.speed_mps == 0.0)
+    assert np.all(imported.cycle.elevation_m == 300.0)
+    assert imported.stops == 1

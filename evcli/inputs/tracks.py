@@ -260,8 +260,11 @@ def track_to_cycle(points: TrackPoints, name: str, smooth_m: float = SMOOTH_M) -
     if points.elevation_m is not None:
         covered_m = np.concatenate(([0.0], np.cumsum(0.5 * (speed_mps[1:] + speed_mps[:-1]) * np.diff(time_s))))
         logged_m = np.interp(time_s, points.time_s, points.elevation_m)
-        grid_m, profile_m = smoothed_profile_m(covered_m, logged_m, smooth_m)
-        elevation_m = np.interp(covered_m, grid_m, profile_m)
+        if covered_m[-1] > 0.0:
+            grid_m, profile_m = smoothed_profile_m(covered_m, logged_m, smooth_m)
+            elevation_m = np.interp(covered_m, grid_m, profile_m)
+        else:  # a track that never moves stays at the height it starts at
+            elevation_m = np.full_like(time_s, logged_m[0])
     else:
         notes.append(f"{points.source}: no elevation in the track: the cycle is flat")
     if gaps.any():
