@@ -24,7 +24,7 @@ def main() -> None:
         cycle = resolve_cycle(name)
         for label, spec in drivers.items():
             outcome = run_vehicle(spec, "focus", cycle)
-            j = outcome.j2951()
+            j = outcome.j2951
             f, b = outcome.summary("forward"), outcome.summary("backward")
             gap = (f["net_battery_energy_kwh"] / b["net_battery_energy_kwh"] - 1.0) * 100.0
             rows.append(

@@ -33,7 +33,7 @@ def main() -> None:
                     continue
                 f, b = outcome.summary("forward"), outcome.summary("backward")
                 gaps.append((f["net_battery_energy_kwh"] / b["net_battery_energy_kwh"] - 1.0) * 100.0)
-                j = outcome.j2951()
+                j = outcome.j2951
                 eers.append(j["eer_pct"])
                 iwrs.append(j["iwr_pct"])
             followed = [c.name for c in cycles if c.name not in invalid]

@@ -3,7 +3,6 @@ largest stable step; below it, the forward energy does not depend on the step.""
 
 from __future__ import annotations
 
-import numpy as np
 import pytest
 
 from evcli.engine.assembly import assemble
@@ -78,4 +77,6 @@ def test_a_derivative_gain_too_large_for_any_step(focus):
     assert float(largest_stable_step_s(vehicle, driver)[0]) == 0.0
     with pytest.raises(ConfigError, match="unstable on this vehicle at every step"):
         run_vehicle(twitchy, "focus", resolve_cycle("ece15"))
-    assert np.isfinite(float(spectral_radius(driver, 7.7, 0.1)[0]))
+    brake = float(pedal_authority_mps2(vehicle)[1][0])
+    assert brake * twitchy.driver.kd_s_per_m > 2.0  # the premise: k_d b > 2
+    assert float(spectral_radius(driver, brake, 1e-3)[0]) > 1.0

@@ -67,8 +67,8 @@ def test_the_focus_feedforward_driver_rates_near_zero(focus, cycle):
     the forward - backward gap); with the feed-forward of the cycle's own demand every rating is
     within 0.01 %."""
     drive = resolve_cycle(cycle)
-    plain = run_vehicle(focus, "focus", drive).j2951()
-    with_ff = run_vehicle(variant(focus, **{"driver.feedforward": True}), "focus", drive).j2951()
+    plain = run_vehicle(focus, "focus", drive).j2951
+    with_ff = run_vehicle(variant(focus, **{"driver.feedforward": True}), "focus", drive).j2951
     assert plain["iwr_pct"] > 1.0 and plain["ascr_pct"] > 1.0 and plain["eer_pct"] > 0.5
     for key in ("er_pct", "dr_pct", "eer_pct", "ascr_pct", "iwr_pct"):
         assert abs(with_ff[key]) < 0.01, key

@@ -14,7 +14,7 @@ LAYERS = [
     ("studies", {"evcli.studies"}),
     ("engine", {"evcli.engine", "evcli.physics", "evcli.control"}),
     ("inputs", {"evcli.inputs"}),
-    ("base", {"evcli.errors", "evcli.units", "evcli.interrupts"}),
+    ("base", {"evcli.errors", "evcli.units", "evcli.interrupts", "evcli.smoothing"}),
 ]
 
 
@@ -73,6 +73,7 @@ def test_no_module_sits_loose_at_the_top():
         "errors",
         "units",
         "interrupts",
+        "smoothing",
     }
     assert loose == set()
 

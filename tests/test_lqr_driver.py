@@ -52,6 +52,7 @@ def test_the_lqr_drives_the_focus(focus):
     outcome = run_vehicle(spec, "lqr", resolve_cycle("udds"))
     assert outcome.valid, outcome.problems
     forward, backward = outcome.summary("forward"), outcome.summary("backward")
+    # a PI of about the PID's gains (kp 0.61 against 0.5, the same ki): the PID's own gap on UDDS is 0.8 %
     assert forward["net_battery_energy_kwh"] == pytest.approx(backward["net_battery_energy_kwh"], rel=0.02)
 
 

@@ -14,6 +14,7 @@ from numpy.lib.stride_tricks import sliding_window_view
 
 from evcli import units
 from evcli.physics.components import CoastdownRoadLoad
+from evcli.smoothing import centred_mean
 
 EPA_TOLERANCE_MPS = units.mph_to_mps(2.0)
 EPA_WINDOW_S = 1.0
@@ -40,12 +41,7 @@ J2951_RATINGS = ("er_pct", "dr_pct", "eer_pct", "ascr_pct", "iwr_pct", "rmsse_km
 def _j2951_smoothed(speed_mps: np.ndarray) -> np.ndarray:
     """Two passes of a centred 5-point moving average (the window narrowing symmetrically at the
     two ends), then speeds at or below J2951_STANDSTILL_MPS set to 0."""
-    n = len(speed_mps)
-    i = np.arange(n)
-    k = np.minimum(np.minimum(2, i), n - 1 - i)
-    for _ in range(2):
-        total = np.concatenate(([0.0], np.cumsum(speed_mps)))
-        speed_mps = (total[i + k + 1] - total[i - k]) / (2 * k + 1)
+    speed_mps = centred_mean(centred_mean(speed_mps, 2), 2)
     return np.where(speed_mps <= J2951_STANDSTILL_MPS, 0.0, speed_mps)
 
 

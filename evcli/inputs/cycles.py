@@ -93,9 +93,9 @@ class DriveCycle:
         grade integrated over the distance (the sine of its angle, trapezoidal)  [m]."""
         if self.elevation_m is not None:
             return self.elevation_m - self.elevation_m[0]
-        step_m = 0.5 * (self.speed_mps[1:] + self.speed_mps[:-1]) * np.diff(self.time_s)
         sine = self.grade_frac / np.sqrt(1.0 + self.grade_frac**2)
-        return np.concatenate(([0.0], np.cumsum(step_m * 0.5 * (sine[1:] + sine[:-1]))))
+        rise_m = step_distances_m(self.time_s, self.speed_mps) * 0.5 * (sine[1:] + sine[:-1])
+        return np.concatenate(([0.0], np.cumsum(rise_m)))
 
     def uniform_step_s(self) -> float | None:
         """The sample step if the samples are evenly spaced (within 1 microsecond), else None  [s]."""
@@ -150,7 +150,7 @@ class CycleGrid:
     @property
     def step_m(self) -> np.ndarray:
         """Each step's distance along the schedule (trapezoidal)  [m]."""
-        return 0.5 * (self.speed_mps[1:] + self.speed_mps[:-1]) * self.time_step_s
+        return step_distances_m(self.time_s, self.speed_mps)
 
     @property
     def step_grade_frac(self) -> np.ndarray:
@@ -160,6 +160,11 @@ class CycleGrid:
         if self.elevation_m is None:
             return 0.5 * (self.grade_frac[:-1] + self.grade_frac[1:])
         return grade_from_rise(np.diff(self.elevation_m), self.step_m)
+
+
+def step_distances_m(time_s: np.ndarray, speed_mps: np.ndarray) -> np.ndarray:
+    """The distance between neighbouring samples of a speed trace, trapezoidal  [m]."""
+    return 0.5 * (speed_mps[1:] + speed_mps[:-1]) * np.diff(time_s)
 
 
 def grade_from_rise(rise_m: np.ndarray, distance_m: np.ndarray) -> np.ndarray:
@@ -301,7 +306,7 @@ def sample_grade_frac(time_s: np.ndarray, speed_mps: np.ndarray, elevation_m: np
     """The grade at each sample of a cycle given by its elevation: the rise over the distance
     of the two stretches either side of it (one at the ends)  [-]. For the trace and the figures:
     the engines take the grade of each step from the elevation itself (``CycleGrid.step_grade_frac``)."""
-    step_m = 0.5 * (speed_mps[1:] + speed_mps[:-1]) * np.diff(time_s)
+    step_m = step_distances_m(time_s, speed_mps)
     rise_m = np.diff(elevation_m)
     around_m = np.concatenate(([0.0], step_m)) + np.concatenate((step_m, [0.0]))
     around_rise_m = np.concatenate(([0.0], rise_m)) + np.concatenate((rise_m, [0.0]))
@@ -311,7 +316,7 @@ def sample_grade_frac(time_s: np.ndarray, speed_mps: np.ndarray, elevation_m: np
 def _check_climb(path: Path, lines, time_s, speed_mps, elevation_m) -> None:
     """An elevation that changes while the vehicle stands still, or more steeply than
     MAX_ABS_GRADE_PCT over the distance it covers, is not a road's (a unit or logging fault)."""
-    step_m = 0.5 * (speed_mps[1:] + speed_mps[:-1]) * np.diff(time_s)
+    step_m = step_distances_m(time_s, speed_mps)
     rise_m = np.abs(np.diff(elevation_m))
     most = units.pct_to_frac(MAX_ABS_GRADE_PCT) / np.sqrt(1.0 + units.pct_to_frac(MAX_ABS_GRADE_PCT) ** 2)
     bad = np.flatnonzero(rise_m > most * step_m + 1e-9)

@@ -34,8 +34,9 @@ import numpy as np
 
 from evcli import units
 from evcli.errors import CycleError
-from evcli.inputs.cycles import SPEED_COLUMNS, DriveCycle, sample_grade_frac
+from evcli.inputs.cycles import SPEED_COLUMNS, DriveCycle, sample_grade_frac, step_distances_m
 from evcli.inputs.resources import csv_number, csv_rows, read_text
+from evcli.smoothing import centred_mean
 
 EARTH_RADIUS_M = 6_371_008.8  # the IUGG mean radius: great circles on it are within 0.5 % of the ellipsoid's
 GRID_S = 1.0  # the cycle's sample step, as the standard cycles'
@@ -134,7 +135,7 @@ def _read_gpx(path: Path) -> TrackPoints:
     elevations = [p.elevation for p in points]
     notes = []
     if any(e is None for e in elevations) and not all(e is None for e in elevations):
-        notes.append(f"{path}: {sum(e is None for e in elevations)} point(s) without an elevation: the cycle is flat")
+        notes.append(f"{path}: {sum(e is None for e in elevations)} point(s) without an elevation")
     return _points(
         str(path),
         time_s,
@@ -228,12 +229,8 @@ def smoothed_profile_m(distance_m: np.ndarray, elevation_m: np.ndarray, smooth_m
     unique_m, first = np.unique(distance_m, return_index=True)  # a point where the vehicle stood: its first height
     grid_m = np.linspace(0.0, unique_m[-1], max(math.ceil(unique_m[-1] / PROFILE_STEP_M), 1) + 1)
     height_m = np.interp(grid_m, unique_m, elevation_m[first])
-    n = len(grid_m)
-    half = max(round(0.5 * smooth_m / (grid_m[1] - grid_m[0] if n > 1 else 1.0)), 0)
-    i = np.arange(n)
-    k = np.minimum(np.minimum(half, i), n - 1 - i)  # the half-width each point may have
-    total = np.concatenate(([0.0], np.cumsum(height_m)))
-    return grid_m, (total[i + k + 1] - total[i - k]) / (2 * k + 1)
+    half = max(round(0.5 * smooth_m / (grid_m[1] - grid_m[0] if len(grid_m) > 1 else 1.0)), 0)
+    return grid_m, centred_mean(height_m, half)
 
 
 def track_to_cycle(points: TrackPoints, name: str, smooth_m: float = SMOOTH_M) -> ImportedTrack:
@@ -258,7 +255,7 @@ def track_to_cycle(points: TrackPoints, name: str, smooth_m: float = SMOOTH_M) -
     notes = list(points.notes)
     elevation_m = None
     if points.elevation_m is not None:
-        covered_m = np.concatenate(([0.0], np.cumsum(0.5 * (speed_mps[1:] + speed_mps[:-1]) * np.diff(time_s))))
+        covered_m = np.concatenate(([0.0], np.cumsum(step_distances_m(time_s, speed_mps))))
         logged_m = np.interp(time_s, points.time_s, points.elevation_m)
         if covered_m[-1] > 0.0:
             grid_m, profile_m = smoothed_profile_m(covered_m, logged_m, smooth_m)

@@ -142,7 +142,7 @@ def summary_document(outcome: RunOutcome) -> dict:
         "inputs": flatten_spec(outcome.spec),  # the resolved spec: every field, defaults filled in
         "valid": outcome.valid,
         "problems": outcome.problems,
-        "j2951": {"forward": {k: json_number(v) for k, v in j.items()}} if (j := outcome.j2951()) else {},
+        "j2951": {"forward": {k: json_number(v) for k, v in j.items()}} if (j := outcome.j2951) else {},
         "validity": {
             method: {"valid": outcome.method_valid(method), "problems": outcome.method_problems.get(method, [])}
             for method in outcome.results
@@ -268,7 +268,7 @@ def _battery_text(b) -> str:
 
 def _vehicle_section(outcome: RunOutcome) -> list[str]:
     s = outcome.spec
-    vehicle = assemble([s])[0]
+    vehicle, driver, _ = assemble([s])
     peak_torque_nm, peak_power_w = motor_peaks(vehicle.motor)
     rows = [
         ("Mass", f"{s.body.mass_kg:g} kg"),
@@ -282,17 +282,18 @@ def _vehicle_section(outcome: RunOutcome) -> list[str]:
             f"{s.battery.initial_soc_pct:g} % / {s.battery.soc_min_pct:g}-{s.battery.soc_max_pct:g} %",
         ),
         ("Auxiliary load", _aux_text(s, vehicle)),
-        ("Driver", _driver_text(s)),
+        ("Driver", _driver_text(s, driver)),
     ]
     return ["## Vehicle", "", *markdown_table(rows, ["", ""])]
 
 
-def _driver_text(spec) -> str:
+def _driver_text(spec, gains) -> str:
+    """The driver as configured; an LQR's weights and the gains designed from them (``gains``:
+    the driver's record)."""
     d = spec.driver
     feedforward = f"feed-forward {'on' if d.feedforward else 'off'}"
     if d.kind == "pid":
         return f"PID kp {d.kp_per_mps:g}, ki {d.ki_per_m:g}, kd {d.kd_s_per_m:g}, {feedforward}"
-    gains = assemble([spec])[1]
     return (
         f"LQR (Q error {d.error_weight_per_mps2:g}, Q integral {d.integral_weight_per_m2:g}, "
         f"R {d.pedal_weight_per_frac2:g}): kp {float(gains.kp_per_mps[0]):.4g}, "
@@ -420,7 +421,7 @@ def _tracking_section(outcome: RunOutcome) -> list[str]:
         ("Distance short of the schedule", f"{s['distance_short_km'] * 1000:.1f} m"),
         ("Battery at its power limit (eq. 15)", f"{s['battery_power_limited_s']:.1f} s"),
     ]
-    j = outcome.j2951()
+    j = outcome.j2951
     rows += [(f"SAE J2951 {label}", f"{fmt_figure(j[key], 2)} {unit}") for key, label, unit in J2951_ROWS]
     return [
         "## Forward tracking quality",

@@ -33,7 +33,7 @@ from evcli.errors import CycleError, SimulationError
 from evcli.inputs.cycles import DriveCycle, joined, resolve_cycle
 from evcli.inputs.spec import VehicleSpec
 from evcli.physics import battery
-from evcli.studies.run import check_driver_steps
+from evcli.studies.run import check_driver_steps, stretches
 
 MAX_REPETITIONS = 2_000  # a limit on the work one range test may ask for (the Focus takes ~17 UDDS)
 REPETITION_MARGIN = 1.25  # repetitions laid out beyond the estimate, for the forward engine's own consumption
@@ -237,8 +237,7 @@ def _engine_range(method, result, grid, unit: DriveCycle, vehicle, usable_kwh: f
 
 def _first_stretch(mask: np.ndarray, rows_tolerated: float) -> int | None:
     """The first row of the first stretch of ``mask`` that lasts ``rows_tolerated`` rows or more."""
-    edges = np.diff(np.concatenate(([0], mask.astype(np.int8), [0])))
-    starts, stops = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
+    starts, stops = stretches(mask)
     long = np.flatnonzero(stops - starts >= rows_tolerated - 1e-9)
     return int(starts[long[0]]) if long.size else None
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -60,9 +61,11 @@ class RunOutcome:
     def method_valid(self, method: str) -> bool:
         return not self.method_problems.get(method)
 
+    @functools.cached_property
     def j2951(self) -> dict[str, float] | None:
         """The forward trace's SAE J2951 ratings against the schedule it drove (None without a
-        forward result): ``drive_quality.j2951_ratings`` with this vehicle's road load."""
+        forward result): ``drive_quality.j2951_ratings`` with this vehicle's road load; worked
+        out once, when first read (the report and summary.json both show them)."""
         if "forward" not in self.results:
             return None
         trace = self.trace("forward")
@@ -81,13 +84,18 @@ def check_driver_steps(specs, config_labels, methods=METHODS) -> None:
     """A forward run at a step its driver's closed loop is not stable at is refused, before
     anything runs (``engine.driver_stability``): a ConfigError naming the config, the step and
     the largest stable one."""
+    groups = [(group, assemble([specs[i] for i in group])) for group in kind_groups(specs)]
+    _refuse_unstable_steps(groups, config_labels, methods)
+
+
+def _refuse_unstable_steps(groups, config_labels, methods) -> None:
+    """:func:`check_driver_steps` for groups already assembled: [(spec indices, (vehicle,
+    driver, time step))]."""
     if "forward" not in methods:
         return
     problems = []
-    for group in kind_groups(specs):
-        vehicle, driver, _ = assemble([specs[i] for i in group])
-        steps_s = np.array([specs[i].simulation.time_step_s for i in group])
-        for index, problem in zip(group, unstable_step_problems(vehicle, driver, steps_s), strict=True):
+    for group, (vehicle, driver, time_step_s) in groups:
+        for index, problem in zip(group, unstable_step_problems(vehicle, driver, time_step_s), strict=True):
             if problem is not None:
                 problems.append(f"{readable(config_labels[index])}: {problem}")
     if problems:
@@ -102,10 +110,10 @@ def run_vehicles(
     shared kinds (the engines' batch dimension); each outcome is number for number that of its
     own ``run_vehicle``. A forward run at a step its driver is not stable at is refused
     (:func:`check_driver_steps`)."""
-    check_driver_steps(specs, config_labels, methods)
+    groups = [(group, assemble([specs[i] for i in group])) for group in kind_groups(specs)]
+    _refuse_unstable_steps(groups, config_labels, methods)
     outcomes: list[RunOutcome | None] = [None] * len(specs)
-    for group in kind_groups(specs):
-        vehicle, driver, time_step_s = assemble([specs[i] for i in group])
+    for group, (vehicle, driver, time_step_s) in groups:
         results = {
             m: simulate(m, vehicle, driver, cycle_grid(m, cycle, time_step_s), executor=executor) for m in methods
         }
@@ -154,10 +162,15 @@ def validity_problems(outcome: RunOutcome) -> dict[str, list[str]]:
     return problems
 
 
+def stretches(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(starts, ends) of the runs of rows where ``mask`` is True, each [start, end), in order."""
+    edges = np.diff(np.concatenate(([0], np.asarray(mask, dtype=np.int8), [0])))
+    return np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
+
+
 def episodes(mask: np.ndarray, time_s: np.ndarray, magnitude: np.ndarray, most: int = 5) -> list[Episode]:
     """The ``most`` worst stretches where ``mask`` (per row) is True, worst first."""
-    edges = np.diff(np.concatenate(([0], np.asarray(mask, dtype=np.int8), [0])))
-    starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)  # each stretch is [start, end)
+    starts, ends = stretches(mask)
     if starts.size == 0:
         return []
     worst = np.array([magnitude[s:e].max() for s, e in zip(starts, ends, strict=True)])  # one per stretch
