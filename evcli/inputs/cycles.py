@@ -149,8 +149,9 @@ class CycleGrid:
 
     @property
     def step_m(self) -> np.ndarray:
-        """Each step's distance along the schedule (trapezoidal)  [m]."""
-        return step_distances_m(self.time_s, self.speed_mps)
+        """Each step's distance along the schedule (trapezoidal, over the grid's own step: the
+        differences of its times carry rounding)  [m]."""
+        return 0.5 * (self.speed_mps[1:] + self.speed_mps[:-1]) * self.time_step_s
 
     @property
     def step_grade_frac(self) -> np.ndarray:
