@@ -80,3 +80,42 @@ def test_summary_json_carries_the_ratings(tmp_path):
     document = json.loads((tmp_path / "r" / "summary.json").read_text())
     assert set(document["j2951"]["forward"]) == {"er_pct", "dr_pct", "eer_pct", "ascr_pct", "iwr_pct", "rmsse_kmh"}
     assert "SAE J2951 inertial work rating IWR" in (tmp_path / "r" / "report.md").read_text()
+
+
+def test_a_sweep_rates_each_variant_as_a_run_does(focus):
+    """A forward sweep's J2951 columns are each variant's own run's ratings (rtol 1e-12): on the
+    10 Hz grid and at a 0.2 s step (resampled to 10 Hz), and for a variant the SOC floor stops
+    early (rated over the rows it drove, against the schedule as far as it went)."""
+    from evcli.studies.sweep import J2951_COLUMNS, SweepResults, make_plan, sweep_chunks, sweep_variants
+
+    drive = resolve_cycle("udds")
+    plan = make_plan("focus", focus, drive, ["battery.initial_soc_pct=20.5,80.7", "simulation.time_step_s=0.1,0.2"],
+                     ("forward",), None, 0)  # fmt: skip
+    variants = sweep_variants(plan)
+    gathered = SweepResults(plan, variants)
+    for chunk in sweep_chunks(plan, variants, keep_traces=False):
+        gathered.add(chunk)
+    forward = gathered.by_method()["forward"]
+    for i in range(variants.count):
+        soc, step = variants.table["battery.initial_soc_pct"][i], variants.table["simulation.time_step_s"][i]
+        outcome = run_vehicle(
+            variant(focus, **{"battery.initial_soc_pct": soc, "simulation.time_step_s": step}), "v", drive, ("forward",)
+        )
+        assert (forward["range_at_soc_floor"][i] == 1.0) == (soc < 21), i  # the premise: 20.5 % stops early
+        for column in J2951_COLUMNS:
+            expected = outcome.j2951[column.removeprefix("j2951_")]
+            np.testing.assert_allclose(forward[column][i], expected, rtol=1e-12, err_msg=f"{column} of variant {i}")
+
+
+def test_the_executors_keep_the_same_speeds(focus):
+    """The speeds a sweep keeps for its ratings are the trace's speed column, in either executor."""
+    from evcli.engine.assembly import assemble
+    from evcli.engine.simulation import cycle_grid, simulate
+
+    vehicle, driver, step_s = assemble([focus, variant(focus, **{"body.mass_kg": 2100})])
+    grid = cycle_grid("forward", resolve_cycle("ece15"), step_s)
+    traced = simulate("forward", vehicle, driver, grid, keep_traces=True, executor="numpy")
+    for executor in ("numpy", "compiled"):
+        kept = simulate("forward", vehicle, driver, grid, keep_traces=False, executor=executor, keep_speeds=True)
+        for i in range(2):
+            np.testing.assert_allclose(kept.speeds_mps[i], traced.trace_of(i)["speed_mps"], rtol=1e-12, atol=1e-12)

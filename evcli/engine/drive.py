@@ -33,21 +33,27 @@ def schedule_step(table, k):
     )  # fmt: skip
 
 
-def drive(forward, vehicle, driver, table, start, course_m, course_grade_frac, options, time_step_s, rows):
-    """Drive a schedule; return the run's totals (and fill ``rows`` if it has a row per grid row).
+def drive(forward, vehicle, driver, table, start, course_m, course_grade_frac, options, time_step_s, rows, speeds):
+    """Drive a schedule; return the run's totals (and fill ``rows`` if it has a row per grid row,
+    ``speeds`` with each row's speed if it has a row per grid row: all a drive-quality rating
+    needs, without the rest of the trace).
 
     ``forward`` picks the step rule; ``table`` is the schedule, one row a step; ``start`` is
     (start time [s], start speed [m/s], EPA band at row 0: low, high [m/s]); ``rows`` is
-    (steps + 1, columns[, N]) to keep the trace, or a single row to keep none.
+    (steps + 1, columns[, N]) to keep the trace, or a single row to keep none; ``speeds`` is
+    (steps + 1[, N]) or empty.
     """
     start_time_s, start_speed_mps, band_low_mps, band_high_mps = start
     has_grade, any_feedforward = options
     state = initial_state(vehicle, start_speed_mps)
     row = initial_row(vehicle, state, start_time_s, start_speed_mps)
     keep = rows.shape[0] == table.shape[0] + 1
+    keep_speeds = speeds.shape[0] == table.shape[0] + 1
     if keep:
         for i in range(len(row)):
             rows[0, i] = row[i]
+    if keep_speeds:
+        speeds[0] = row.speed_mps
     totals = initial_totals(row, band_low_mps, band_high_mps)
     for k in range(table.shape[0]):
         schedule = schedule_step(table, k)
@@ -63,4 +69,6 @@ def drive(forward, vehicle, driver, table, start, course_m, course_grade_frac, o
         if keep:
             for i in range(len(row)):
                 rows[k + 1, i] = row[i]
+        if keep_speeds:
+            speeds[k + 1] = row.speed_mps
     return totals

@@ -9,7 +9,12 @@ See docs/drive-quality.md.
 
 from __future__ import annotations
 
+import functools
+import os
+from concurrent.futures import ThreadPoolExecutor
+
 import numpy as np
+from numba.extending import register_jitable
 from numpy.lib.stride_tricks import sliding_window_view
 
 from evcli import units
@@ -35,66 +40,164 @@ def epa_band_mps(schedule_speed_mps: np.ndarray, time_step_s: float) -> tuple[np
 J2951_STEP_S = 0.1  # both traces are resampled to 10 Hz
 J2951_STANDSTILL_MPS = 0.03  # a smoothed speed at or below this is 0
 J2951_ROTATING_SHARE = 0.015  # M_e = 1.015 ETW: 1.5 % for the rotating inertia
+RATED_IN_THREADS_FROM = 64  # fewer traces are rated in one thread
 J2951_RATINGS = ("er_pct", "dr_pct", "eer_pct", "ascr_pct", "iwr_pct", "rmsse_kmh")
 
 
-def _j2951_smoothed(speed_mps: np.ndarray) -> np.ndarray:
-    """Two passes of a centred 5-point moving average (the window narrowing symmetrically at the
-    two ends), then speeds at or below J2951_STANDSTILL_MPS set to 0."""
-    speed_mps = centred_mean(centred_mean(speed_mps, 2), 2)
-    return np.where(speed_mps <= J2951_STANDSTILL_MPS, 0.0, speed_mps)
-
-
-def j2951_terms(speed_mps: np.ndarray, f0_n: float, f1_n_per_mps: float, f2_n_per_mps2: float, etw_kg: float) -> dict:
-    """The trace terms of SAE J2951 for a smoothed 10 Hz trace: cycle energy CE [J] (the positive
-    road-load plus inertia force times distance), distance D [m], absolute speed change ASC
-    [m/s] and inertial work IW [J] (the inertia force's positive work)."""
-    dt = J2951_STEP_S
-    accel = np.gradient(speed_mps, dt) if len(speed_mps) > 1 else np.zeros_like(speed_mps)  # central inside
-    step_m = speed_mps * dt
-    inertia_n = (1.0 + J2951_ROTATING_SHARE) * etw_kg * accel
-    road_n = f0_n + f1_n_per_mps * speed_mps + f2_n_per_mps2 * speed_mps**2
-    return {
-        "ce_j": float(np.sum(np.maximum(road_n + inertia_n, 0.0) * step_m)),
-        "d_m": float(np.sum(step_m)),
-        "asc_mps": float(np.sum(np.abs(accel)) * dt),
-        "iw_j": float(np.sum(np.where(inertia_n > 0.0, inertia_n * step_m, 0.0))),
-    }
-
-
-def j2951_road_load(vehicle, index: int = 0) -> tuple[float, float, float, float]:
-    """(F0 [N], F1 [N/(m/s)], F2 [N/(m/s)^2], ETW [kg]) of vehicle ``index`` of a batch's records,
-    for J2951: a coast-down road load's own coefficients, or the physical one's at zero grade
+def j2951_road_load(vehicle) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(F0 [N], F1 [N/(m/s)], F2 [N/(m/s)^2], ETW [kg]) of each vehicle of a batch's records, for
+    J2951: a coast-down road load's own coefficients, or the physical one's at zero grade
     (rolling m g C_r and aero rho C_d A / 2), with the config's mass as the test mass."""
     r = vehicle.road_load
-    mass_kg = float(vehicle.body.mass_kg[index])
+    mass_kg = np.asarray(vehicle.body.mass_kg, dtype=float)
     if isinstance(r, CoastdownRoadLoad):
-        return float(r.a_n[index]), float(r.b_n_per_mps[index]), float(r.c_n_per_mps2[index]), mass_kg
-    rolling_n = mass_kg * units.GRAVITY_MPS2 * float(r.rolling_resistance_coefficient[index])
-    aero = 0.5 * float(r.air_density_kg_m3[index] * r.drag_coefficient[index] * r.frontal_area_m2[index])
-    return rolling_n, 0.0, aero, mass_kg
+        return tuple(np.broadcast_to(np.asarray(x, dtype=float), mass_kg.shape)
+                     for x in (r.a_n, r.b_n_per_mps, r.c_n_per_mps2, mass_kg))  # fmt: skip
+    rolling_n = mass_kg * units.GRAVITY_MPS2 * np.asarray(r.rolling_resistance_coefficient, dtype=float)
+    aero = 0.5 * np.asarray(r.air_density_kg_m3 * r.drag_coefficient * r.frontal_area_m2, dtype=float)
+    return rolling_n, np.zeros_like(mass_kg), np.broadcast_to(aero, mass_kg.shape), mass_kg
+
+
+@register_jitable
+def j2951_smoothed(speed_mps):
+    """Two passes of a centred 5-point moving average (the window narrowing symmetrically at the
+    two ends), then speeds at or below J2951_STANDSTILL_MPS set to 0 (a 1-D trace)."""
+    smoothed = centred_mean(centred_mean(speed_mps, 2), 2)
+    for i in range(smoothed.shape[0]):
+        if smoothed[i] <= J2951_STANDSTILL_MPS:
+            smoothed[i] = 0.0
+    return smoothed
+
+
+@register_jitable
+def j2951_terms(speed_mps, f0_n, f1_n_per_mps, f2_n_per_mps2, etw_kg):
+    """The trace terms of SAE J2951 for a smoothed 10 Hz trace: (cycle energy CE [J], the positive
+    road-load plus inertia force times distance; distance D [m]; absolute speed change ASC [m/s];
+    inertial work IW [J], the inertia force's positive work), the acceleration a central
+    difference inside and one-sided at the two ends, with the road load F0 + F1 v + F2 v^2 [N]
+    and the inertia of M_e = (1 + J2951_ROTATING_SHARE) ETW."""
+    n = speed_mps.shape[0]
+    inertia_kg = (1.0 + J2951_ROTATING_SHARE) * etw_kg
+    ce_j = d_m = asc_mps = iw_j = 0.0
+    for i in range(n):
+        accel = _j2951_acceleration_mps2(speed_mps, i, n)
+        v = speed_mps[i]
+        step_m = v * J2951_STEP_S
+        inertia_n = inertia_kg * accel
+        ce_j += max(f0_n + f1_n_per_mps * v + f2_n_per_mps2 * v * v + inertia_n, 0.0) * step_m
+        d_m += step_m
+        asc_mps += abs(accel) * J2951_STEP_S
+        iw_j += max(inertia_n, 0.0) * step_m
+    return ce_j, d_m, asc_mps, iw_j
+
+
+@register_jitable(inline="always")
+def _j2951_acceleration_mps2(speed_mps, i, n):
+    """The acceleration at sample ``i`` of ``n`` [m/s^2]: a central difference inside, one-sided
+    at the two ends (0 for a single sample)."""
+    if n == 1:
+        return 0.0
+    before, after = max(i - 1, 0), min(i + 1, n - 1)
+    return (speed_mps[after] - speed_mps[before]) / ((after - before) * J2951_STEP_S)
+
+
+def _rate_traces(index, out, grid_s, time_s, driven_mps, target_mps, rows, on_grid, f0_n, f1_n_per_mps,
+                 f2_n_per_mps2, etw_kg):  # fmt: skip
+    """Traces ``index`` of ``driven_mps`` over their first ``rows`` rows (on ``time_s``), each
+    resampled to the 10 Hz ``grid_s`` (unless ``on_grid``) and smoothed, against the smoothed
+    schedule ``target_mps`` on that grid: out[m] = (the driven trace's four terms, the
+    schedule's four with the same road load, the mean squared speed difference)."""
+    for m in range(index.shape[0]):
+        i = index[m]
+        trace = driven_mps[i, :rows] if on_grid else np.interp(grid_s, time_s[:rows], driven_mps[i, :rows])
+        driven = j2951_smoothed(trace)
+        d = j2951_terms(driven, f0_n[i], f1_n_per_mps[i], f2_n_per_mps2[i], etw_kg[i])
+        t = j2951_terms(target_mps, f0_n[i], f1_n_per_mps[i], f2_n_per_mps2[i], etw_kg[i])
+        squares = 0.0
+        for k in range(driven.shape[0]):
+            squares += (driven[k] - target_mps[k]) ** 2
+        for k in range(4):
+            out[m, k] = d[k]
+            out[m, 4 + k] = t[k]
+        out[m, 8] = squares / driven.shape[0]
+
+
+@functools.cache
+def _compiled_rater():
+    """:func:`_rate_traces` compiled (numba, cached with the drive kernels)."""
+    from evcli.engine.kernel_cache import cached_in_evsim_cache
+
+    return cached_in_evsim_cache(_rate_traces)
 
 
 def j2951_ratings(time_s, driven_mps, schedule_mps, f0_n, f1_n_per_mps, f2_n_per_mps2, etw_kg) -> dict[str, float]:
-    """SAE J2951's ratings of a driven trace against its schedule (both on ``time_s``): the energy
-    rating ER, distance rating DR, energy-economy rating EER = 1 - (1 + DR) / (1 + ER), absolute
-    speed change rating ASCR and inertial work rating IWR, each (driven - schedule) / schedule in
-    %, and the RMS speed error RMSSE [km/h], with the road load F0 + F1 v + F2 v^2 [N] and the test
-    mass ETW [kg]. Both traces are resampled to 10 Hz and smoothed first."""
-    grid_s = np.arange(time_s[0], time_s[-1] + 1e-9, J2951_STEP_S)
-    driven = _j2951_smoothed(np.interp(grid_s, time_s, driven_mps))
-    target = _j2951_smoothed(np.interp(grid_s, time_s, schedule_mps))
-    d, t = (j2951_terms(v, f0_n, f1_n_per_mps, f2_n_per_mps2, etw_kg) for v in (driven, target))
+    """SAE J2951's ratings of one driven trace against its schedule (both on ``time_s``), with the
+    road load F0 + F1 v + F2 v^2 [N] and the test mass ETW [kg]: :func:`j2951_ratings_of_batch`
+    for a batch of one."""
+    ratings = j2951_ratings_of_batch(
+        np.asarray(time_s, dtype=float), np.asarray(driven_mps, dtype=float)[None, :], schedule_mps,
+        np.array([len(time_s)]), *(np.atleast_1d(np.asarray(x, dtype=float)) for x in
+                                   (f0_n, f1_n_per_mps, f2_n_per_mps2, etw_kg)),
+    )  # fmt: skip
+    return {key: float(values[0]) for key, values in ratings.items()}
 
-    def rating(key):
-        return (d[key] - t[key]) / t[key] * 100.0 if t[key] != 0.0 else float("nan")
 
-    er, dr = rating("ce_j"), rating("d_m")
+def j2951_ratings_of_batch(time_s, driven_mps, schedule_mps, driven_rows, f0_n, f1_n_per_mps, f2_n_per_mps2,
+                           etw_kg) -> dict[str, np.ndarray]:  # fmt: skip
+    """SAE J2951's ratings of N driven traces against their schedule: the energy rating ER,
+    distance rating DR, energy-economy rating EER = 1 - (1 + DR) / (1 + ER), absolute speed
+    change rating ASCR and inertial work rating IWR, each (driven - schedule) / schedule in %,
+    and the RMS speed error RMSSE [km/h], each an array of N.
+
+    ``driven_mps`` is (N, rows) on the grid ``time_s`` of the schedule ``schedule_mps``; trace i
+    is rated over its first ``driven_rows[i]`` rows (a drive the SOC floor ended early, against
+    the schedule as far as it drove), with its road load ``f0_n[i]``, ... and test mass. Both
+    traces are resampled to 10 Hz and smoothed first."""
+    count = driven_mps.shape[0]
+    road = [np.ascontiguousarray(np.broadcast_to(np.asarray(x, dtype=float), (count,)))
+            for x in (f0_n, f1_n_per_mps, f2_n_per_mps2, etw_kg)]  # fmt: skip
+    terms = np.full((count, 9), np.nan)
+    rate = _compiled_rater()
+    for rows in np.unique(driven_rows):
+        if rows < 1:
+            continue
+        grid_s = np.arange(time_s[0], time_s[rows - 1] + 1e-9, J2951_STEP_S)
+        on_grid = bool(len(grid_s) == rows and np.array_equal(grid_s, time_s[:rows]))
+        target = j2951_smoothed(np.interp(grid_s, time_s[:rows], schedule_mps[:rows]))
+        index = np.flatnonzero(driven_rows == rows)
+        out = np.empty((len(index), 9))
+        _in_threads(rate, index, out, grid_s, time_s, driven_mps, target, int(rows), on_grid, *road)
+        terms[index] = out
+    return _ratings(terms)
+
+
+def _in_threads(rate, index, out, *inputs) -> None:
+    """``rate`` over the traces ``index`` into ``out``, shared out to a thread a core for many
+    (the compiled loop releases the GIL)."""
+    cores = os.cpu_count() or 1
+    if len(index) < RATED_IN_THREADS_FROM or cores == 1:
+        rate(index, out, *inputs)
+        return
+    share = -(-len(index) // cores)
+    with ThreadPoolExecutor(max_workers=cores) as pool:
+        runs = [pool.submit(rate, index[first : first + share], out[first : first + share], *inputs)
+                for first in range(0, len(index), share)]  # fmt: skip
+        for run in runs:
+            run.result()
+
+
+def _ratings(terms: np.ndarray) -> dict[str, np.ndarray]:
+    """The ratings from :func:`_rate_traces`'s terms, a row a trace."""
+    d, t = terms[:, :4], terms[:, 4:8]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        rating = np.where(t != 0.0, (d - t) / t * 100.0, np.nan)
+        er, dr, ascr, iwr = rating.T
+        eer = np.where(er != -100.0, (1.0 - (1.0 + dr / 100.0) / (1.0 + er / 100.0)) * 100.0, np.nan)
     return {
         "er_pct": er,
         "dr_pct": dr,
-        "eer_pct": (1.0 - (1.0 + dr / 100.0) / (1.0 + er / 100.0)) * 100.0 if er != -100.0 else float("nan"),
-        "ascr_pct": rating("asc_mps"),
-        "iwr_pct": rating("iw_j"),
-        "rmsse_kmh": float(np.sqrt(np.mean((driven - target) ** 2))) * units.KMH_PER_MPS,
+        "eer_pct": eer,
+        "ascr_pct": ascr,
+        "iwr_pct": iwr,
+        "rmsse_kmh": np.sqrt(terms[:, 8]) * units.KMH_PER_MPS,
     }

@@ -3,7 +3,8 @@ and compiled (``kernel.py``), numba driving blocks of vehicles side by side on e
 take the step rules of ``step.py``.
 
 Both take a batch's component records and a :class:`Schedule`, and give the run's totals, shape
-(N, len(TOTALS)), and, when asked, its trace rows, shape (N, steps + 1, len(TRACE_COLUMNS)). They
+(N, len(TOTALS)), and, when asked, its trace rows, shape (N, steps + 1, len(TRACE_COLUMNS)), or
+only each row's speed, shape (N, steps + 1). They
 give the same numbers (the tests hold them to rtol 1e-12). The compiled executor is the default:
 a vehicle-step costs it tens of nanoseconds against tens of microseconds for numpy's per-call
 overhead on small batches; numpy is the reference, and needs no compiler.
@@ -83,32 +84,41 @@ def _schedule_args(schedule: Schedule, driver: tuple) -> tuple:
     return (schedule.table, schedule.start, *course, options, schedule.time_step_s)
 
 
-def run_numpy(method: str, vehicle: Vehicle, driver: tuple, schedule: Schedule, keep_trace: bool):
-    """(totals (N, TOTALS), rows (N, steps + 1, TRACE_COLUMNS) or None) with numpy."""
+def run_numpy(method: str, vehicle: Vehicle, driver: tuple, schedule: Schedule, keep_trace: bool, keep_speeds: bool):
+    """(totals (N, TOTALS), rows (N, steps + 1, TRACE_COLUMNS) or None, speeds (N, steps + 1) or
+    None) with numpy."""
     n = vehicle_count(vehicle)
     rows = np.zeros((schedule.steps + 1, len(TRACE_COLUMNS), n) if keep_trace else (1, len(TRACE_COLUMNS), n))
-    totals = drive(method == "forward", vehicle, driver, *_schedule_args(schedule, driver), rows)
+    speeds = np.zeros((schedule.steps + 1, n) if keep_speeds else (0, n))
+    totals = drive(method == "forward", vehicle, driver, *_schedule_args(schedule, driver), rows, speeds)
     totals_out = np.column_stack([np.broadcast_to(np.asarray(value, dtype=float), (n,)) for value in totals])
-    return totals_out, (np.ascontiguousarray(rows.transpose(2, 0, 1)) if keep_trace else None)
+    return (
+        totals_out,
+        np.ascontiguousarray(rows.transpose(2, 0, 1)) if keep_trace else None,
+        np.ascontiguousarray(speeds.T) if keep_speeds else None,
+    )
 
 
-def run_compiled(method: str, vehicle: Vehicle, driver: tuple, schedule: Schedule, keep_trace: bool):
-    """(totals (N, TOTALS), rows (N, steps + 1, TRACE_COLUMNS) or None) with numba."""
+def run_compiled(method: str, vehicle: Vehicle, driver: tuple, schedule: Schedule, keep_trace: bool, keep_speeds: bool):
+    """:func:`run_numpy`'s results with numba."""
     from evcli.engine.kernel import drive_each as kernel  # numba is imported only here
 
     n = vehicle_count(vehicle)
     rows = np.zeros((n, schedule.steps + 1, len(TRACE_COLUMNS)) if keep_trace else (n, 1, len(TRACE_COLUMNS)))
+    speeds = np.zeros((n, schedule.steps + 1) if keep_speeds else (n, 0))
     totals = np.empty((n, len(TOTALS)))
-    kernel(method == "forward", vehicle, driver, *_schedule_args(schedule, driver), rows, totals)
-    return totals, (rows if keep_trace else None)
+    kernel(method == "forward", vehicle, driver, *_schedule_args(schedule, driver), rows, speeds, totals)
+    return totals, (rows if keep_trace else None), (speeds if keep_speeds else None)
 
 
 RUNNERS = {"numpy": run_numpy, "compiled": run_compiled}
 
 
-def run(executor: str, method: str, vehicle: Vehicle, driver: tuple, schedule: Schedule, keep_trace: bool):
-    """Drive N vehicles over a schedule with ``executor``; see :func:`run_numpy`."""
-    return RUNNERS[executor](method, vehicle, driver, schedule, keep_trace)
+def run(executor: str, method: str, vehicle: Vehicle, driver: tuple, schedule: Schedule, keep_trace: bool,
+        keep_speeds: bool = False):  # fmt: skip
+    """Drive N vehicles over a schedule with ``executor``, keeping the whole trace, or only each
+    row's speed, or neither; see :func:`run_numpy`."""
+    return RUNNERS[executor](method, vehicle, driver, schedule, keep_trace, keep_speeds)
 
 
 def kernel_is_compiled() -> bool:

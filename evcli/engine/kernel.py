@@ -10,14 +10,12 @@ from __future__ import annotations
 
 import functools
 import os
-import sys
 from concurrent.futures import ThreadPoolExecutor
 
-import numba
 import numpy as np
 
 from evcli.engine.drive import schedule_step
-from evcli.engine.kernel_cache import kernel_cache_dir
+from evcli.engine.kernel_cache import cached_in_evsim_cache
 from evcli.engine.lanes import blank, lane, pack, put, store, take
 from evcli.engine.step import (
     backward_step,
@@ -31,42 +29,8 @@ from evcli.engine.step import (
 from evcli.engine.totals import add_step, initial_totals
 from evcli.physics import battery
 
-# numba's array functions probe SciPy's BLAS when they are imported (for one np.correlate helper):
-# that imports SciPy's linalg and numpy.f2py and starts OpenBLAS's threads, 0.16 s of every
-# `evsim run` on a machine with SciPy. The kernels use no linear algebra, so they are imported
-# with SciPy's linalg hidden; SciPy imports as usual afterwards.
-_HIDDEN_FROM_THE_PROBE = ("scipy.linalg", "scipy.linalg.cython_blas")
-
-
-def _import_numba_arrays_without_blas_probe() -> None:
-    if "numba.np.arraymath" in sys.modules or any(name in sys.modules for name in _HIDDEN_FROM_THE_PROBE):
-        return
-    for name in _HIDDEN_FROM_THE_PROBE:
-        sys.modules[name] = None  # `import` of a module mapped to None raises ImportError
-    try:
-        import numba.np.arraymath  # noqa: F401
-    finally:
-        for name in _HIDDEN_FROM_THE_PROBE:
-            del sys.modules[name]
-
-
-_import_numba_arrays_without_blas_probe()
-
 PARALLEL_FROM_VEHICLES = 64  # fewer vehicles run in one thread (a thread's start is not worth it)
 BLOCK = 32  # vehicles driven side by side, a SIMD lane each (four to an AVX2 instruction; 16: 8 % slower forward)
-
-OPTIONS = {"cache": True, "error_model": "numpy", "nogil": True}
-
-
-def _cached_in_evsim_cache(function):
-    """``numba.njit(**OPTIONS)``, its cache in evsim's folder for this model source
-    (``kernel_cache.py``): numba reads the folder when the decorator sets up the cache."""
-    previous, numba.config.CACHE_DIR = numba.config.CACHE_DIR, str(kernel_cache_dir())
-    try:
-        return numba.njit(**OPTIONS)(function)
-    finally:
-        numba.config.CACHE_DIR = previous
-
 
 @functools.cache
 def kernel_for(forward: bool, keep: bool, feedforward: bool, grade: bool):
@@ -78,17 +42,18 @@ def kernel_for(forward: bool, keep: bool, feedforward: bool, grade: bool):
     compiled. A kernel is compiled when first asked for (`evsim run` keeps traces, a sweep does
     not), and cached."""
 
-    @_cached_in_evsim_cache
+    @cached_in_evsim_cache
     def drive_blocks(
         vehicles, a_vehicle, drivers, a_driver, table, start, course_m, course_grade_frac, options, time_step_s,
-        first, last, rows, totals_out,
+        first, last, rows, speeds, totals_out,
     ):  # fmt: skip
         """Vehicles ``first`` to ``last - 1`` over the whole schedule, BLOCK of them side by side:
         at each step one loop over the block takes the step rule (``step.py``) and adds the step
         to each one's totals; the loop vectorises, a vehicle a lane. ``vehicles`` and ``drivers``
         are the batch's records packed into blocks (``lanes.pack``), ``a_vehicle`` and
         ``a_driver`` one record of each, for their types. The trace rows go into ``rows`` (if
-        kept), the totals into ``totals_out``."""
+        kept), each row's speed into ``speeds`` (if it has a column a row: all a drive-quality
+        rating needs), the totals into ``totals_out``."""
         start_time_s, start_speed_mps, band_low_mps, band_high_mps = start
         # each vehicle's state, totals and row in blocks of BLOCK columns, a row a field (a
         # constant width: LLVM then knows where each field's row lies), the first ones for types
@@ -99,6 +64,7 @@ def kernel_for(forward: bool, keep: bool, feedforward: bool, grade: bool):
         battery0 = battery.at_soc(take(vehicles, first, a_vehicle).battery, state0.soc_frac)
         batteries = blank(battery0, BLOCK)
         grade_frac = np.zeros(BLOCK)
+        keep_speeds = speeds.shape[1] == table.shape[0] + 1
         for block in range(first, last, BLOCK):
             width = min(BLOCK, last - block)
             for j in range(width):
@@ -109,6 +75,8 @@ def kernel_for(forward: bool, keep: bool, feedforward: bool, grade: bool):
                 put(sums, j, initial_totals(row, band_low_mps, band_high_mps))
                 if keep:
                     store(rows, (block + j, 0), row)
+                if keep_speeds:
+                    speeds[block + j, 0] = row.speed_mps
             for k in range(table.shape[0]):
                 schedule = schedule_step(table, k)
                 for j in range(width):  # each battery at the SOC its step starts from (a table is read: apart)
@@ -147,6 +115,9 @@ def kernel_for(forward: bool, keep: bool, feedforward: bool, grade: bool):
                 if keep:
                     for j in range(width):
                         store(rows, (block + j, k + 1), take(step_rows, j, row0))
+                if keep_speeds:  # the speed after the step is the state's (the row's speed)
+                    for j in range(width):
+                        speeds[block + j, k + 1] = take(states, j, state0).speed_mps
             for j in range(width):
                 store(totals_out, (block + j,), take(sums, j, totals0))
 
@@ -154,7 +125,7 @@ def kernel_for(forward: bool, keep: bool, feedforward: bool, grade: bool):
 
 
 def drive_each(forward, vehicle, driver, table, start, course_m, course_grade_frac, options, time_step_s, rows,
-               totals_out) -> None:  # fmt: skip
+               speeds, totals_out) -> None:  # fmt: skip
     """The drive of every vehicle of the records ``vehicle`` and ``driver``: in this thread for a
     few, else in a thread a core, each with its share of the blocks (the kernel releases the GIL)."""
     count = totals_out.shape[0]
@@ -165,11 +136,11 @@ def drive_each(forward, vehicle, driver, table, start, course_m, course_grade_fr
               course_grade_frac, options, time_step_s)  # fmt: skip
     cores = os.cpu_count() or 1
     if count < PARALLEL_FROM_VEHICLES or cores == 1:
-        kernel(*inputs, 0, count, rows, totals_out)
+        kernel(*inputs, 0, count, rows, speeds, totals_out)
         return
     share = -(-count // (cores * BLOCK)) * BLOCK  # whole blocks a thread
     with ThreadPoolExecutor(max_workers=cores) as pool:
-        runs = [pool.submit(kernel, *inputs, first, min(first + share, count), rows, totals_out)
+        runs = [pool.submit(kernel, *inputs, first, min(first + share, count), rows, speeds, totals_out)
                 for first in range(0, count, share)]  # fmt: skip
         for run in runs:
             run.result()

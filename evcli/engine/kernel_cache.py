@@ -1,4 +1,5 @@
-"""Where the compiled kernel is cached, keyed by the model's source.
+"""How evsim compiles its kernels (numba, ``cached_in_evsim_cache``), and where they are cached,
+keyed by the model's source.
 
 numba's cache checks only the source file of the kernel itself, not the physics it calls; so the
 cache lives in a folder named by a hash of every source file the kernel compiles, and an edit of
@@ -10,11 +11,45 @@ from __future__ import annotations
 import functools
 import hashlib
 import os
+import sys
 from pathlib import Path
 
-# every source the kernel compiles, relative to the package
+# every source the kernels compile, relative to the package
 MODEL_SOURCES = ("physics", "control", "engine/step.py", "engine/totals.py", "engine/drive.py", "engine/records.py",
-                 "engine/lanes.py", "engine/kernel.py", "units.py")  # fmt: skip
+                 "engine/lanes.py", "engine/kernel.py", "engine/drive_quality.py", "smoothing.py",
+                 "units.py")  # fmt: skip
+OPTIONS = {"cache": True, "error_model": "numpy", "nogil": True}
+
+# numba's array functions probe SciPy's BLAS when they are imported (for one np.correlate helper):
+# that imports SciPy's linalg and numpy.f2py and starts OpenBLAS's threads, 0.16 s of every
+# `evsim run` on a machine with SciPy. The kernels use no linear algebra, so they are imported
+# with SciPy's linalg hidden; SciPy imports as usual afterwards.
+_HIDDEN_FROM_THE_PROBE = ("scipy.linalg", "scipy.linalg.cython_blas")
+
+
+def _import_numba_arrays_without_blas_probe() -> None:
+    if "numba.np.arraymath" in sys.modules or any(name in sys.modules for name in _HIDDEN_FROM_THE_PROBE):
+        return
+    for name in _HIDDEN_FROM_THE_PROBE:
+        sys.modules[name] = None  # `import` of a module mapped to None raises ImportError
+    try:
+        import numba.np.arraymath  # noqa: F401
+    finally:
+        for name in _HIDDEN_FROM_THE_PROBE:
+            del sys.modules[name]
+
+
+def cached_in_evsim_cache(function):
+    """``numba.njit(**OPTIONS)``, its cache in evsim's folder for this model source
+    (:func:`kernel_cache_dir`): numba reads the folder when the decorator sets up the cache."""
+    _import_numba_arrays_without_blas_probe()
+    import numba
+
+    previous, numba.config.CACHE_DIR = numba.config.CACHE_DIR, str(kernel_cache_dir())
+    try:
+        return numba.njit(**OPTIONS)(function)
+    finally:
+        numba.config.CACHE_DIR = previous
 
 
 @functools.cache  # read once a process: the note before compiling and the kernel's import both ask

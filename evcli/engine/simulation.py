@@ -6,6 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from evcli.engine.drive_quality import j2951_ratings_of_batch, j2951_road_load
 from evcli.engine.executors import EXECUTORS, run, schedule_of
 from evcli.engine.records import TRACE_COLUMNS, Vehicle, vehicle_count
 from evcli.engine.summary import summary_from_totals
@@ -21,12 +22,15 @@ DEFAULT_EXECUTOR = EXECUTORS[0]
 
 @dataclass(frozen=True)
 class BatchResult:
-    """Results of N vehicles with one method: summary figures as (N,) arrays, the trace if kept."""
+    """Results of N vehicles with one method: summary figures as (N,) arrays, the trace if kept,
+    and each vehicle's speed at each grid row (N, rows) if kept without the trace."""
 
     method: str
     grid: CycleGrid
     summary: dict[str, np.ndarray]
     trace: Trace | None
+    speeds_mps: np.ndarray | None = None
+    driven_rows: np.ndarray | None = None  # rows each vehicle drove, row 0 included
 
     def trace_of(self, index: int) -> dict[str, np.ndarray]:
         """The trace columns of vehicle ``index`` (the rows it drove)."""
@@ -63,8 +67,10 @@ def simulate(
     grid: CycleGrid,
     keep_traces: bool = True,
     executor: str = DEFAULT_EXECUTOR,
+    keep_speeds: bool = False,
 ) -> BatchResult:
-    """Simulate N vehicles (their component and driver records) with ``method``."""
+    """Simulate N vehicles (their component and driver records) with ``method``, keeping their
+    traces, or (``keep_speeds``) only their speeds, or neither."""
     if keep_traces:
         trace_bytes = vehicle_count(vehicle) * (grid.steps + 1) * len(TRACE_COLUMNS) * 8
         if trace_bytes > MAX_TRACE_BYTES:
@@ -77,7 +83,21 @@ def simulate(
     # numpy's floating-point warnings are not how a user learns of an overflow: a figure that
     # came out infinite or NaN makes the result invalid, and the problem says which (validity.py)
     with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
-        totals, rows = run(executor, method, vehicle, driver, schedule_of(grid), keep_traces)
+        totals, rows, speeds = run(executor, method, vehicle, driver, schedule_of(grid), keep_traces, keep_speeds)
         named = {name: totals[:, i] for i, name in enumerate(TOTALS)}
         trace = Trace(method, grid, rows, named["driven_rows"].astype(int)) if keep_traces else None
-        return BatchResult(method, grid, summary_from_totals(named, vehicle, grid), trace)
+        driven_rows = named["driven_rows"].astype(int)
+        return BatchResult(method, grid, summary_from_totals(named, vehicle, grid), trace, speeds, driven_rows)
+
+
+def batch_j2951(result: BatchResult, vehicle: Vehicle) -> dict[str, np.ndarray]:
+    """Each vehicle's SAE J2951 ratings (``drive_quality.j2951_ratings_of_batch``) of a forward
+    result that kept its traces or its speeds, against the schedule, over the rows it drove."""
+    grid = result.grid
+    if result.trace is not None:
+        speeds, driven_rows = result.trace.rows[:, :, TRACE_COLUMNS.index("speed_mps")], result.trace.driven_rows
+    elif result.speeds_mps is not None:
+        speeds, driven_rows = result.speeds_mps, result.driven_rows
+    else:
+        raise ValueError("neither traces nor speeds were kept for this run")
+    return j2951_ratings_of_batch(grid.time_s, speeds, grid.speed_mps, driven_rows, *j2951_road_load(vehicle))

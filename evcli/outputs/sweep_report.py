@@ -18,7 +18,7 @@ from evcli.engine.validity import REASONS, invalid_because
 from evcli.inputs.resources import printable
 from evcli.outputs.folders import SWEEP_SCHEMA, write_files
 from evcli.outputs.run_report import trace_csv
-from evcli.studies.sweep import KEY_METRICS, SweepChunk, SweepPlan, SweepResults, SweepVariants
+from evcli.studies.sweep import J2951_COLUMNS, KEY_METRICS, SweepChunk, SweepPlan, SweepResults, SweepVariants
 
 
 def write_sweep(
@@ -190,7 +190,7 @@ def sweep_markdown(plan: SweepPlan, variants: SweepVariants, results: dict, figu
             continue
         lines += [_exclusions(method, valid, r), ""] if "valid" in r else []
         rows = []
-        for key in KEY_METRICS:
+        for key in [*KEY_METRICS, *(k for k in J2951_COLUMNS if k in r)]:  # J2951: forward
             values = r[key][usable]
             values = values[np.isfinite(values)]
             if values.size:

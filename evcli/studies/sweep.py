@@ -21,8 +21,9 @@ import numpy as np
 from pydantic import BaseModel, ValidationError
 
 from evcli.engine.assembly import driver_records, is_table, spec_columns, spec_kinds, vehicle_records
+from evcli.engine.drive_quality import J2951_RATINGS
 from evcli.engine.driver_stability import unstable_step_problems
-from evcli.engine.simulation import DEFAULT_EXECUTOR, cycle_grid, simulate
+from evcli.engine.simulation import DEFAULT_EXECUTOR, batch_j2951, cycle_grid, simulate
 from evcli.engine.validity import is_valid
 from evcli.errors import CycleError, SweepError
 from evcli.inputs.cycles import DriveCycle, resolve_cycle
@@ -30,8 +31,11 @@ from evcli.inputs.resources import config_path, finite_number, readable, short_r
 from evcli.inputs.spec import VehicleSpec, _format_error, flatten_spec, load_spec
 
 MAX_SWEEP_VARIANTS = 10_000_000  # a limit on the work (and the table's memory) one sweep may ask for
-# variants per engine call: bounds the memory (summaries only: a few hundred bytes a variant)
+# variants per engine call: bounds the memory (summaries only: a few hundred bytes a variant,
+# and a forward chunk's speed traces for its J2951 ratings, at most SPEED_TRACE_BYTES)
 CHUNK_VEHICLES = {"forward": 2_048, "backward": 20_480}
+SPEED_TRACE_BYTES = 128 * 2**20
+CHUNK_MULTIPLE = 64  # a chunk is whole blocks of the compiled kernel for either core
 KEY_METRICS = [
     "net_battery_energy_kwh",
     "consumption_kwh_per_100km",
@@ -44,6 +48,7 @@ KEY_METRICS = [
     "friction_brake_kwh",
     "speed_rms_error_kmh",
 ]
+J2951_COLUMNS = [f"j2951_{key}" for key in J2951_RATINGS]  # forward only
 
 
 @dataclass(frozen=True)
@@ -312,15 +317,29 @@ def _check_driver_steps(spec: VehicleSpec, table, valid: np.ndarray, problems: l
     return valid, sorted(found.items())
 
 
+def chunk_vehicles(plan: SweepPlan, method: str) -> int:
+    """Variants per engine call of ``method``: CHUNK_VEHICLES, and for a forward sweep no more
+    than SPEED_TRACE_BYTES of speed traces (a row a step, at the sweep's finest step) allow."""
+    if method != "forward":
+        return CHUNK_VEHICLES[method]
+    steps = [plan.spec.simulation.time_step_s]
+    steps += [float(v.values.min()) for v in plan.varies if v.path == "simulation.time_step_s"]
+    rows = cycle_grid(method, plan.cycle, min(steps)).steps + 1
+    fits = SPEED_TRACE_BYTES // (rows * 8) // CHUNK_MULTIPLE * CHUNK_MULTIPLE
+    return int(min(CHUNK_VEHICLES[method], max(fits, CHUNK_MULTIPLE)))
+
+
 def sweep_chunks(plan: SweepPlan, variants: SweepVariants, keep_traces: bool, executor: str = DEFAULT_EXECUTOR):
-    """Simulate the valid variants, method by method, CHUNK_VEHICLES at a time: yields a
+    """Simulate the valid variants, method by method, :func:`chunk_vehicles` at a time: yields a
     :class:`SweepChunk` an engine call, so that whoever writes the results holds one chunk's
-    traces at a time."""
+    traces at a time. A forward chunk's summary carries each variant's SAE J2951 ratings
+    (``J2951_COLUMNS``), from its speed trace, kept for the chunk alone."""
     base = spec_columns([plan.spec])
     good = np.flatnonzero(variants.valid)
     kinds = spec_kinds(plan.spec)
     for method in plan.methods:
-        chunk = CHUNK_VEHICLES[method]
+        chunk = chunk_vehicles(plan, method)
+        forward = method == "forward"
         for first in range(0, len(good), chunk):
             index = good[first : first + chunk]
             columns = _variant_columns(base, variants.table, index)
@@ -332,8 +351,11 @@ def sweep_chunks(plan: SweepPlan, variants: SweepVariants, keep_traces: bool, ex
                 vehicle = vehicle_records(sub, kinds)
                 driver = driver_records(sub, kinds, vehicle)
                 grid = cycle_grid(method, plan.cycle, float(dt))
-                result = simulate(method, vehicle, driver, grid, keep_traces, executor)
-                for key, values in result.summary.items():
+                result = simulate(method, vehicle, driver, grid, keep_traces, executor, keep_speeds=forward)
+                figures = dict(result.summary)
+                if forward:
+                    figures.update({f"j2951_{k}": v for k, v in batch_j2951(result, vehicle).items()})
+                for key, values in figures.items():
                     summary.setdefault(key, np.full(len(index), np.nan))[mine] = values
                 if keep_traces:
                     for j, position in enumerate(np.flatnonzero(mine)):
@@ -379,7 +401,7 @@ def _variant_count(varies: list[Vary], samples: int | None) -> int:
 
 def chunk_count(plan: SweepPlan) -> int:
     """How many engine calls (chunks) a sweep makes at most (for the progress bar)."""
-    return sum(-(-variant_count(plan) // CHUNK_VEHICLES[m]) for m in plan.methods)
+    return sum(-(-variant_count(plan) // chunk_vehicles(plan, m)) for m in plan.methods)
 
 
 def _scatter(count: int, index: np.ndarray, values: np.ndarray) -> np.ndarray:
