@@ -18,7 +18,10 @@ REPO = Path(__file__).resolve().parents[1]
 
 def main() -> None:
     focus = load_spec(REPO / "configs" / "focus.yaml")
-    drivers = {"PID": focus, "PID + feed-forward": focus.with_values({"driver.feedforward": True})}
+    drivers = {
+        "PID": focus.with_values({"driver.feedforward": False}),
+        "PID + feed-forward": focus.with_values({"driver.feedforward": True}),
+    }
     rows = []
     for name in bundled_cycle_names():
         cycle = resolve_cycle(name)

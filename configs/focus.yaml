@@ -60,7 +60,7 @@ driver:
   kp_per_mps: 0.5                       # assumed: closed-loop time constant ~0.6 s at low speed (m_eq / (kp F_max))
   ki_per_m: 0.2                         # assumed: integral zero at ki/kp = 0.4 1/s, slower than the loop
   kd_s_per_m: 0.02                      # assumed: light damping; the paper's PID values are for its step demo, not this loop
-  feedforward: false                    # the paper's driver is PID alone (eq. 1); its oscillation costs up to 2.7 % of forward energy (NYCC): true removes it (docs/drive-quality.md)
+  feedforward: true                     # evsim's choice, not the paper's: its PID alone (eq. 1) oscillates about the schedule and adds up to 2.7 % to the forward energy (NYCC) that is the driver's, not the car's, and no EPA band shows it; the feed-forward of the cycle's own demand takes it to within 0.31 % of backward on every bundled cycle (docs/drive-quality.md). false gives the paper's PID alone
 
 charger:
   kind: constant

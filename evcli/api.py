@@ -121,11 +121,19 @@ def simulate(
 
 
 def read_sweep(folder: str | Path):
-    """A sweep's table (``sweep.csv`` in the folder ``evsim sweep`` wrote) as a DataFrame: one row
-    per variant, its varied values and every figure of each method, the unit in each name."""
+    """A sweep's table (``sweep.csv`` or ``sweep.parquet`` in the folder ``evsim sweep`` wrote) as
+    a DataFrame: one row per variant, indexed by ``variant``, its varied values and every figure
+    of each method, the unit in each name (the Parquet file needs pyarrow)."""
     import pandas as pd
 
-    path = Path(folder) / "sweep.csv"
+    folder = Path(folder)
+    if (folder / "sweep.parquet").is_file():
+        try:
+            return pd.read_parquet(folder / "sweep.parquet").set_index("variant")
+        except ImportError:
+            hint = "pip install -e '.[parquet]'"
+            raise ConfigError(f"{folder}/sweep.parquet: reading it needs pyarrow: {hint}") from None
+    path = folder / "sweep.csv"
     if not path.is_file():
-        raise ConfigError(f"{folder}: no sweep.csv here (is it a folder written by evsim sweep?)")
+        raise ConfigError(f"{folder}: no sweep.csv or sweep.parquet here (is it a folder written by evsim sweep?)")
     return pd.read_csv(path, index_col="variant")

@@ -22,7 +22,7 @@ from tabulate import tabulate
 
 from evcli import __version__, interrupts, units
 from evcli.engine.executors import COMPILE_NOTICE, EXECUTORS, kernel_is_compiled
-from evcli.errors import EvsimError, OutputError, SweepError
+from evcli.errors import ClusterError, EvsimError, OutputError, SweepError
 from evcli.inputs import resources, tracks
 from evcli.inputs.cycles import ALIASES, bundled_cycle_names, resolve_cycle
 from evcli.inputs.spec import flatten_spec, load_spec, plausibility_warnings, read_yaml, spec_from_mapping
@@ -40,17 +40,18 @@ from evcli.outputs.folders import (
 from evcli.outputs.label_report import label_folder_files, label_markdown
 from evcli.outputs.range_report import range_folder_files
 from evcli.outputs.run_report import fmt_figure, run_folder_files
-from evcli.outputs.sweep_report import write_sweep
+from evcli.outputs.sweep_report import PARQUET_FROM_VARIANTS, TABLE_FORMATS, table_format_for, write_sweep
 from evcli.studies.batch import DEFAULT_CYCLES, plan_batch, simulate_batch
+from evcli.studies.dispatch import DaskCluster, InProcess
 from evcli.studies.label import label_of
 from evcli.studies.range import cycle_sequence, fully_charged, range_test
 from evcli.studies.run import check_driver_steps, run_vehicle
 from evcli.studies.sweep import (
-    chunk_count,
     is_sweep,
     make_plan,
+    part_count,
     plan_from_file,
-    sweep_chunks,
+    sweep_parts,
     sweep_variants,
     trace_size_estimate_mb,
     variant_count,
@@ -89,6 +90,7 @@ NoPlotsOption = Annotated[bool, typer.Option("--no-plots", help="Write no figure
 
 
 Executor = StrEnum("Executor", {name: name for name in EXECUTORS})  # the engine's own list of executors
+TableFormat = StrEnum("TableFormat", {name: name for name in ("auto", *TABLE_FORMATS)})
 
 
 ExecutorOption = Annotated[
@@ -102,9 +104,50 @@ ExecutorOption = Annotated[
 ]
 
 
-def _note_compiling(executor: Executor, quiet: bool) -> None:
+# a study (batch, sweep) may also run on a Dask cluster; "local" is this process, compiled
+StudyExecutor = StrEnum("StudyExecutor", {"local": "local", "dask": "dask", **{name: name for name in EXECUTORS}})
+StudyExecutorOption = Annotated[
+    StudyExecutor,
+    typer.Option(
+        "--executor",
+        metavar="local|dask|compiled|numpy",
+        help="Where the runs go: local (this machine, the compiled kernels; the default, also called "
+        "compiled), dask (a Dask cluster: --scheduler ADDRESS, or a local one of --workers processes; "
+        "pip install -e '.[dask]'), or numpy (the reference, in this process). The numbers are the same.",
+    ),
+]
+SchedulerOption = Annotated[
+    str | None,
+    typer.Option(
+        "--scheduler", metavar="ADDRESS", help="With --executor dask: the scheduler (tcp://host:8786); "
+        "default: a LocalCluster on this machine."
+    ),
+]
+WorkersOption = Annotated[
+    int | None,
+    typer.Option("--workers", min=1, metavar="N", help="With --executor dask and no --scheduler: the "
+                 "LocalCluster's worker processes (default: one a core)."),
+]  # fmt: skip
+
+
+@contextmanager
+def _dispatch(executor: StudyExecutor, scheduler: str | None, workers: int | None):
+    """(the engine's executor, where the study's tasks run) for --executor, --scheduler, --workers."""
+    if executor is not StudyExecutor.dask:
+        for option, value in (("--scheduler", scheduler), ("--workers", workers)):
+            if value is not None:
+                raise ClusterError(f"{option} {value}: is for --executor dask (got --executor {executor.value})")
+        yield ("compiled" if executor is StudyExecutor.local else executor.value), InProcess()
+        return
+    if scheduler is not None and workers is not None:
+        raise ClusterError(f"--workers {workers}: sizes the local cluster; a --scheduler's cluster has its own")
+    with DaskCluster(scheduler, workers) as cluster:
+        yield "compiled", cluster
+
+
+def _note_compiling(executor, quiet: bool) -> None:
     """Say so before the first run after an install (or an update) compiles the kernel."""
-    if executor is Executor.compiled and not quiet and not kernel_is_compiled():
+    if executor in ("compiled", Executor.compiled) and not quiet and not kernel_is_compiled():
         typer.echo(f"evsim: note: {COMPILE_NOTICE}", err=True)
 
 
@@ -363,7 +406,9 @@ def batch(
     ] = False,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar, no table; errors only.")] = False,
     no_plots: NoPlotsOption = False,
-    executor: ExecutorOption = Executor.compiled,
+    executor: StudyExecutorOption = StudyExecutor.local,
+    scheduler: SchedulerOption = None,
+    workers: WorkersOption = None,
 ) -> None:
     """Run every config over every cycle into OUT/<config>-<cycle>/ (as 'evsim run' writes them),
     plus OUT/summary.md, OUT/summary.csv and OUT/batch.json (what 'evsim diff' reads).
@@ -381,9 +426,13 @@ def batch(
             _warn_about(spec, path)
         for cycle in {p.cycle.name: p.cycle for p in plans}.values():
             _say_repairs(cycle)
-        with staged_folder(out, force) as (staging, written), _progress_bar(len(plans), quiet) as advance:
-            _note_compiling(executor, quiet)
-            runs = simulate_batch(plans, methods, executor.value)
+        with (
+            _dispatch(executor, scheduler, workers) as (engine, dispatch),
+            staged_folder(out, force) as (staging, written),
+            _progress_bar(len(plans), quiet) as advance,
+        ):
+            _note_compiling(engine if isinstance(dispatch, InProcess) else None, quiet)
+            runs = simulate_batch(plans, methods, engine, dispatch)
             documents = write_batch(staging, plans, runs, plots=not no_plots, jobs=jobs, progress=advance)
             write_files(staging, batch_files(documents, plots=not no_plots))
     except EvsimError as exc:
@@ -448,10 +497,23 @@ def sweep(
     force: ForceOption = False,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar, no summary; errors only.")] = False,
     no_plots: NoPlotsOption = False,
-    executor: ExecutorOption = Executor.compiled,
+    executor: StudyExecutorOption = StudyExecutor.local,
+    scheduler: SchedulerOption = None,
+    workers: WorkersOption = None,
+    chunk: Annotated[
+        int | None,
+        typer.Option("--chunk", min=1, metavar="N", help="Variants a part (a task on a cluster); default: "
+                     "what bounds a part's memory (docs/cluster.md)."),
+    ] = None,
+    table_format: Annotated[
+        TableFormat,
+        typer.Option("--format", metavar="auto|csv|parquet", help="The table: sweep.csv, or sweep.parquet "
+                     f"(pip install -e '.[parquet]'); auto: csv below {PARQUET_FROM_VARIANTS:,} variants."),
+    ] = TableFormat.auto,
 ) -> None:
-    """Run many variants of one vehicle (summaries only, spread over the cores); write sweep.csv
-    (one row per variant: its values and every summary metric), sweep.md (spread, best and worst,
+    """Run many variants of one vehicle (summaries only, spread over the cores, or over a Dask
+    cluster); write the table (sweep.csv or sweep.parquet: one row per variant, its values and
+    every summary metric, written as the results arrive), sweep.md (spread, best and worst,
     sensitivity) and sweep.json.
 
     PATH is a numeric field by its dotted path, as 'evsim validate' prints it. Invalid variants are
@@ -476,15 +538,17 @@ def sweep(
                 f"evsim: warning: --traces writes one CSV per variant and method, about {size_mb:,.1f} MB here",
                 err=True,
             )
+        chosen_format = table_format_for(table_format.value, variant_count(plan))
         with (
+            _dispatch(executor, scheduler, workers) as (engine, dispatch),
             staged_folder(target_out, force) as (staging, written),
-            _progress_bar(chunk_count(plan), quiet) as advance,
+            _progress_bar(part_count(plan, chunk), quiet) as advance,
         ):
             variants = sweep_variants(plan)
             if variants.valid.any():
-                _note_compiling(executor, quiet)
-            chunks = sweep_chunks(plan, variants, traces, executor.value)
-            write_sweep(staging, plan, variants, chunks, plots=not no_plots, progress=advance)
+                _note_compiling(engine if isinstance(dispatch, InProcess) else None, quiet)
+            parts = sweep_parts(plan, variants, traces, engine, chunk, dispatch)
+            write_sweep(staging, plan, variants, parts, not no_plots, advance, chosen_format)
     except EvsimError as exc:
         _fail(str(exc), exc.exit_code)
     _note_written(target_out, written, quiet)
@@ -494,7 +558,9 @@ def sweep(
         typer.echo(f"evsim: ... and {len(variants.problems) - 10} more invalid variants (see sweep.md)", err=True)
     if not quiet:
         simulated = int(variants.valid.sum())
-        typer.echo(f"{simulated} of {variants.count} variants simulated; wrote {target_out}/ (sweep.csv, sweep.md)")
+        typer.echo(
+            f"{simulated} of {variants.count} variants simulated; wrote {target_out}/ (sweep.{chosen_format}, sweep.md)"
+        )
 
 
 class DiffFormat(StrEnum):

@@ -43,3 +43,7 @@ class SweepError(EvsimError):
 
 class DiffInputError(EvsimError):
     """A diff input that is not evsim results, or results that cannot be compared."""
+
+
+class ClusterError(EvsimError):
+    """A Dask cluster that cannot be reached or used (or dask.distributed not installed)."""

@@ -101,8 +101,14 @@ def run_one(spec: VehicleSpec, cycle: DriveCycle, method: str, keep_traces: bool
 
 
 def focus_run_for_golden(spec: VehicleSpec, cycle: DriveCycle, method: str):
-    """(summary, trace) of one vehicle as the goldens were frozen (``tests/goldens/freeze.py``)."""
-    return run_one(spec, cycle, method)
+    """(summary, trace) of one vehicle as the goldens were frozen (``tests/goldens/freeze.py``):
+    with the paper's PID alone, the Focus's driver when they were frozen."""
+    return run_one(paper_driver(spec), cycle, method)
+
+
+def paper_driver(spec: VehicleSpec) -> VehicleSpec:
+    """``spec`` driven by its PID alone (the paper's eq. (1)), without the feed-forward."""
+    return variant(spec, **{"driver.feedforward": False})
 
 
 def focus_as_loss_map(spec: VehicleSpec, speeds: int = 21, torques: int = 21, top_rpm: float = 10_000.0):

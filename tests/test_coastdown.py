@@ -54,7 +54,7 @@ def test_a_coasting_car_follows_the_coast_down_curve_and_pays_no_motor_loss(focu
     auxiliaries alone."""
     coasting = variant(
         focus_on_its_coastdown(focus),
-        **{"driver.kp_per_mps": 0.0, "driver.ki_per_m": 0.0, "driver.kd_s_per_m": 0.0},
+        **{"driver.kp_per_mps": 0.0, "driver.ki_per_m": 0.0, "driver.kd_s_per_m": 0.0, "driver.feedforward": False},
     )
     _, trace = run_one(coasting, constant_cycle(30.0, 40.0), "forward")
     vehicle = assemble([coasting])[0]

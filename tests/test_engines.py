@@ -129,7 +129,7 @@ def test_batch_results_are_bit_for_bit_those_of_single_runs(focus, method):
         focus,
         variant(focus, **{"battery.capacity_kwh": 2.0}),
         variant(focus, **{"body.mass_kg": 2100.0}),
-        variant(focus, **{"driver.feedforward": True}),
+        variant(focus, **{"driver.feedforward": False}),
     ]
     batch = _summaries(specs * 3, cycle, method)
     for i, spec in enumerate(specs):

@@ -23,7 +23,7 @@ STRESSED = {
     "battery power (eq. 15)": {"battery.min_voltage_v": 340.0, "battery.internal_resistance_ohm": 0.4},
     "traction (motor shortfall)": {"motor.max_power_kw": 18.0, "motor.max_torque_nm": 90.0},
     "regen fade": {"regen.fade_zero_speed_kmh": 30.0, "regen.fade_full_speed_kmh": 60.0},
-    "feed-forward driver": {"driver.feedforward": True},
+    "PID driver alone (no feed-forward)": {"driver.feedforward": False},
     "motor without copper loss": {"motor.copper_loss_coeff_w_per_nm2": 0.0, "motor.constant_loss_w": 150.0},
 }
 

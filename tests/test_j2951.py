@@ -9,9 +9,10 @@ import numpy as np
 import pytest
 
 from evcli.engine.drive_quality import j2951_ratings
-from evcli.inputs.cycles import resolve_cycle
+from evcli.inputs.cycles import bundled_cycle_names, resolve_cycle
+from evcli.inputs.spec import load_spec
 from evcli.studies.run import run_vehicle
-from tests.conftest import FOCUS_YAML, invoke, variant
+from tests.conftest import FOCUS_YAML, REPO, invoke, paper_driver, variant
 
 ROAD = (150.0, 0.0, 0.4, 1500.0)  # F0 [N], F1, F2 [N/(m/s)^2], ETW [kg]
 
@@ -67,8 +68,8 @@ def test_the_focus_feedforward_driver_rates_near_zero(focus, cycle):
     the forward - backward gap); with the feed-forward of the cycle's own demand every rating is
     within 0.01 %."""
     drive = resolve_cycle(cycle)
-    plain = run_vehicle(focus, "focus", drive).j2951
-    with_ff = run_vehicle(variant(focus, **{"driver.feedforward": True}), "focus", drive).j2951
+    plain = run_vehicle(paper_driver(focus), "focus", drive).j2951
+    with_ff = run_vehicle(focus, "focus", drive).j2951
     assert plain["iwr_pct"] > 1.0 and plain["ascr_pct"] > 1.0 and plain["eer_pct"] > 0.5
     for key in ("er_pct", "dr_pct", "eer_pct", "ascr_pct", "iwr_pct"):
         assert abs(with_ff[key]) < 0.01, key
@@ -86,16 +87,15 @@ def test_a_sweep_rates_each_variant_as_a_run_does(focus):
     """A forward sweep's J2951 columns are each variant's own run's ratings (rtol 1e-12): on the
     10 Hz grid and at a 0.2 s step (resampled to 10 Hz), and for a variant the SOC floor stops
     early (rated over the rows it drove, against the schedule as far as it went)."""
-    from evcli.studies.sweep import J2951_COLUMNS, SweepResults, make_plan, sweep_chunks, sweep_variants
+    from evcli.studies.sweep import J2951_COLUMNS, make_plan, sweep_parts, sweep_variants
 
     drive = resolve_cycle("udds")
     plan = make_plan("focus", focus, drive, ["battery.initial_soc_pct=20.5,80.7", "simulation.time_step_s=0.1,0.2"],
                      ("forward",), None, 0)  # fmt: skip
     variants = sweep_variants(plan)
-    gathered = SweepResults(plan, variants)
-    for chunk in sweep_chunks(plan, variants, keep_traces=False):
-        gathered.add(chunk)
-    forward = gathered.by_method()["forward"]
+    parts = list(sweep_parts(plan, variants, keep_traces=False))
+    keys = parts[0].summaries["forward"]
+    forward = {key: np.concatenate([p.summaries["forward"][key] for p in parts]) for key in keys}
     for i in range(variants.count):
         soc, step = variants.table["battery.initial_soc_pct"][i], variants.table["simulation.time_step_s"][i]
         outcome = run_vehicle(
@@ -119,3 +119,23 @@ def test_the_executors_keep_the_same_speeds(focus):
         kept = simulate("forward", vehicle, driver, grid, keep_traces=False, executor=executor, keep_speeds=True)
         for i in range(2):
             np.testing.assert_allclose(kept.speeds_mps[i], traced.trace_of(i)["speed_mps"], rtol=1e-12, atol=1e-12)
+
+
+@pytest.mark.parametrize("config", sorted(p.stem for p in (REPO / "configs").glob("*.yaml")))
+def test_every_bundled_config_drives_within_one_percent_of_backward(config):
+    """With its own driver (feed-forward on, chosen by benchmarks/driver_tuning.py), each bundled
+    config's forward net battery energy is within 1 % of backward on every bundled cycle it can
+    follow (a valid forward result), and its J2951 energy-economy rating within 0.1 %: the
+    difference left is the vehicle's, not the driver's."""
+    spec = load_spec(REPO / "configs" / f"{config}.yaml")
+    followed = 0
+    for name in bundled_cycle_names():
+        outcome = run_vehicle(spec, config, resolve_cycle(name))
+        if not outcome.method_valid("forward"):
+            continue
+        followed += 1
+        forward, backward = outcome.summary("forward"), outcome.summary("backward")
+        gap = forward["net_battery_energy_kwh"] / backward["net_battery_energy_kwh"] - 1.0
+        assert abs(gap) < 0.01, f"{config} on {name}: forward - backward {gap:+.2%}"
+        assert abs(outcome.j2951["eer_pct"]) < 0.1, f"{config} on {name}"
+    assert followed >= len(bundled_cycle_names()) - 1  # the premise: it follows (nearly) every cycle

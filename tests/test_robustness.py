@@ -21,7 +21,7 @@ from evcli.inputs.cycles import bundled_cycle_names, load_cycle_csv, resolve_cyc
 from evcli.inputs.spec import VehicleSpec, load_spec, spec_from_mapping
 from evcli.outputs.run_report import report_markdown, summary_document
 from evcli.studies.run import run_vehicles
-from tests.conftest import FOCUS_YAML, REPO, constant_cycle, invoke, run_one, variant
+from tests.conftest import FOCUS_YAML, REPO, constant_cycle, invoke, paper_driver, run_one, variant
 
 FUZZ_EXAMPLES = 200  # per fuzz test; four fuzz tests: 800 examples in every CI run
 FUZZ = settings(max_examples=FUZZ_EXAMPLES, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
@@ -304,11 +304,24 @@ def test_a_battery_at_its_power_limit_never_goes_below_its_minimum_voltage(focus
     weak_pack = variant(focus, **{"battery.min_voltage_v": 340.0})
     summary, trace = run_one(weak_pack, resolve_cycle("us06"), method)
     assert summary["battery_power_limited_s"] > 10.0
-    # backward meets the limit exactly; the forward loop reads it at the step's predicted mean
-    # speed, which misses the actual one by O(dt^2)
-    slack = 1e-9 if method == "backward" else 1e-4
-    assert trace["battery_voltage_v"].min() >= 340.0 * (1 - slack)
-    assert trace["battery_power_w"].max() <= 34_000.0 * (1 + slack)
+    if method == "backward":  # backward meets the limit exactly
+        assert trace["battery_voltage_v"].min() >= 340.0 * (1 - 1e-9)
+        assert trace["battery_power_w"].max() <= 34_000.0 * (1 + 1e-9)
+        return
+    # the forward loop reads the limit at the mid-step speed predicted from the last step's
+    # acceleration: it misses the step's own mean speed by the change of acceleration over the
+    # step times dt / 2. Where the pedal moves smoothly (the PID alone) that is O(dt^2); where it
+    # jumps (the feed-forward at each of a 1 Hz cycle's samples) O(dt): the miss halves with dt
+    voltage_miss_v, power_over_w = [], []
+    for step_s in (0.1, 0.05):
+        _, trace = run_one(variant(weak_pack, **{"simulation.time_step_s": step_s}), resolve_cycle("us06"), method)
+        voltage_miss_v.append(340.0 - trace["battery_voltage_v"].min())
+        power_over_w.append(trace["battery_power_w"].max() - 34_000.0)
+    assert 0.0 < voltage_miss_v[0] < 340.0 * 2e-4 and 0.0 < power_over_w[0] < 34_000.0 * 5e-3  # 0.04 V, 120 W
+    assert voltage_miss_v[1] < 0.55 * voltage_miss_v[0] and power_over_w[1] < 0.55 * power_over_w[0]
+    _, paper = run_one(paper_driver(weak_pack), resolve_cycle("us06"), method)
+    assert paper["battery_voltage_v"].min() >= 340.0 * (1 - 1e-5)  # 0.001 V: the PID alone's smooth pedal
+    assert paper["battery_power_w"].max() <= 34_000.0 * (1 + 1e-4)
 
 
 def test_a_weak_vehicle_reports_its_misses(tmp_path):

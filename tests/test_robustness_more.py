@@ -26,7 +26,7 @@ def test_booleans_are_not_numbers(tmp_path, old, new):
 
 def test_a_string_is_not_a_boolean(tmp_path):
     config = tmp_path / "on.yaml"
-    config.write_text(FOCUS_YAML.read_text().replace("feedforward: false ", "feedforward: 'on' "))
+    config.write_text(FOCUS_YAML.read_text().replace("feedforward: true ", "feedforward: 'on' "))
     result = invoke("validate", config)
     assert result.exit_code == 2 and "driver.feedforward" in result.stderr
 

@@ -8,6 +8,7 @@ import json
 import numpy as np
 import pytest
 
+import evcli
 from tests.conftest import FOCUS_YAML, focus_sweep, invoke
 
 
@@ -128,25 +129,33 @@ def test_a_sweep_file_is_read_with_the_guarded_yaml_loader(tmp_path):
     assert not (tmp_path / "o").exists()
 
 
-def test_sweep_csv_has_a_row_per_variant_with_its_reason():
-    """sweep.csv: a row per variant in order; an invalid variant's reason (a comma in it, quoted)
-    in its own row, its metrics blank; a valid one's problem cell empty."""
-    from evcli.outputs.sweep_report import SweepCsv
-    from evcli.studies.sweep import SweepVariants
+@pytest.mark.parametrize("table_format", ["csv", "parquet"])
+def test_the_table_has_a_row_per_variant_with_its_reason(tmp_path, table_format):
+    """The table, written part by part: a row per variant in order; an invalid variant's reason
+    (a comma in it, quoted in the CSV) in its own row, its metrics blank; a valid one's problem
+    empty; a first part with no valid variant waits for the columns the next one brings."""
+    from evcli.outputs.sweep_report import open_table
+    from evcli.studies.sweep import SweepPart, SweepVariants
 
     count = 1003
     rng = np.random.default_rng(1)
     table = {"body.mass_kg": rng.uniform(1400, 2000, count)}
     valid = rng.random(count) > 0.1
+    valid[:7] = False
     problems = [(int(i), f"reason, {i}") for i in np.flatnonzero(~valid)]
-    sweep_csv = SweepCsv(SweepVariants(table, valid, problems))
-    sweep_csv.add("backward", np.flatnonzero(valid), {"consumption_kwh_per_100km": rng.uniform(10, 20, valid.sum())})
-    alone = sweep_csv.text()
-    rows = list(csv.DictReader(alone.splitlines()))
-    assert [int(r["variant"]) for r in rows] == list(range(count))
+    consumption = np.where(valid, rng.uniform(10, 20, count), np.nan)
+    with open_table(tmp_path, SweepVariants(table, valid, problems), table_format) as written:
+        for first, size in ((0, 7), (7, 500), (507, 496)):
+            mine = slice(first, first + size)
+            summaries = {"backward": {"consumption_kwh_per_100km": consumption[mine]}} if valid[mine].any() else {}
+            written.add(SweepPart(first, size, summaries, None))
+    rows = evcli.read_sweep(tmp_path)
+    assert list(rows.index) == list(range(count))
+    np.testing.assert_allclose(rows["body.mass_kg"], table["body.mass_kg"], rtol=1e-9)
+    np.testing.assert_allclose(rows["backward.consumption_kwh_per_100km"], consumption, rtol=1e-9)
     for index, reason in problems:
-        assert rows[index]["problem"] == reason and rows[index]["backward.consumption_kwh_per_100km"] == ""
-    assert all(r["problem"] == "" for r, ok in zip(rows, valid, strict=True) if ok)
+        assert rows.loc[index, "problem"] == reason and np.isnan(rows.loc[index, "backward.consumption_kwh_per_100km"])
+    assert rows.loc[valid, "problem"].isna().all()
 
 
 def test_a_sweep_says_when_it_compiles_its_kernel(tmp_path, monkeypatch):

@@ -29,7 +29,8 @@ def test_a_fraction_typed_for_a_percent_runs_to_an_invalid_result_without_a_trac
 
 def test_a_driver_with_every_gain_zero_runs_to_an_invalid_result_without_a_traceback(tmp_path):
     config = _config(tmp_path, {"kp_per_mps: 0.5 ": "kp_per_mps: 0 ", "ki_per_m: 0.2 ": "ki_per_m: 0 ",
-                                "kd_s_per_m: 0.02 ": "kd_s_per_m: 0 "})  # fmt: skip
+                                "kd_s_per_m: 0.02 ": "kd_s_per_m: 0 ",
+                                "feedforward: true ": "feedforward: false "})  # fmt: skip
     result = invoke("run", config, "--cycle", "udds", "--out", tmp_path / "out")
     assert result.exit_code == 1, result.output
     report = (tmp_path / "out" / "report.md").read_text()

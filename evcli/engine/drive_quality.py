@@ -10,7 +10,6 @@ See docs/drive-quality.md.
 from __future__ import annotations
 
 import functools
-import os
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
@@ -18,6 +17,7 @@ from numba.extending import register_jitable
 from numpy.lib.stride_tricks import sliding_window_view
 
 from evcli import units
+from evcli.engine.threads import thread_count
 from evcli.physics.components import CoastdownRoadLoad
 from evcli.smoothing import centred_mean
 
@@ -174,7 +174,7 @@ def j2951_ratings_of_batch(time_s, driven_mps, schedule_mps, driven_rows, f0_n, 
 def _in_threads(rate, index, out, *inputs) -> None:
     """``rate`` over the traces ``index`` into ``out``, shared out to a thread a core for many
     (the compiled loop releases the GIL)."""
-    cores = os.cpu_count() or 1
+    cores = thread_count()
     if len(index) < RATED_IN_THREADS_FROM or cores == 1:
         rate(index, out, *inputs)
         return

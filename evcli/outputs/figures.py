@@ -343,15 +343,19 @@ def axis_label(path: str) -> str:
     return f"{section.replace('_', ' ')}: {text}" if section else text
 
 
-def sweep_figures(table: dict[str, np.ndarray], valid: np.ndarray, results: dict) -> dict[str, bytes]:
+def sweep_figures(
+    table: dict[str, np.ndarray], valid: np.ndarray, results: dict, total_valid: int | None = None
+) -> dict[str, bytes]:
     """Consumption and range against each varied parameter, one figure per parameter, name -> PNG
-    bytes. A large sweep is drawn from a seeded random
-    sample of MAX_SWEEP_POINTS valid variants (the same variants in every figure): more dots add
-    no information at this size and cost seconds."""
+    bytes, of the variants given (``valid`` those with a valid config; ``total_valid`` how many
+    the whole sweep has, if these are a sample of it). A large sweep is drawn from a seeded
+    random sample of MAX_SWEEP_POINTS valid variants (the same variants in every figure): more
+    dots add no information at this size and cost seconds."""
     shown = np.flatnonzero(valid)
     if len(shown) > MAX_SWEEP_POINTS:
         shown = np.sort(np.random.default_rng(0).choice(shown, MAX_SWEEP_POINTS, replace=False))
-    note = "" if len(shown) == int(valid.sum()) else f" ({len(shown):,} of {int(valid.sum()):,} variants shown)"
+    total = int(valid.sum()) if total_valid is None else total_valid
+    note = "" if len(shown) == total else f" ({len(shown):,} of {total:,} variants shown)"
     names = [f"sweep_{path.replace('.', '_')}.png" for path in table]
     sample = (
         {path: values[shown] for path, values in table.items()},

@@ -93,10 +93,22 @@ def _groups(plans: Sequence[PlannedRun]) -> list[list[PlannedRun]]:
 
 
 def simulate_batch(
-    plans: Sequence[PlannedRun], methods: tuple[str, ...], executor: str = DEFAULT_EXECUTOR
+    plans: Sequence[PlannedRun], methods: tuple[str, ...], executor: str = DEFAULT_EXECUTOR, dispatch=None
 ) -> Iterator[tuple[PlannedRun, RunOutcome]]:
-    """Simulate every planned run, the runs of a group together: yields (plan, outcome) a run,
-    group by group, so that whoever writes them holds one group's traces at a time."""
-    for group in _groups(plans):
-        specs, labels = [p.spec for p in group], [p.config_label for p in group]
-        yield from zip(group, run_vehicles(specs, labels, group[0].cycle, methods, executor), strict=True)
+    """Simulate every planned run, the runs of a group together, a group a task of ``dispatch``
+    (``studies.dispatch``: in this process by default, or on a Dask cluster): yields (plan,
+    outcome) a run, group by group in order, so that whoever writes them holds a group's traces
+    or two at a time."""
+    from evcli.studies.dispatch import InProcess
+
+    groups = _groups(plans)
+    tasks = [([p.spec for p in group], [p.config_label for p in group], group[0].cycle) for group in groups]
+    outcomes = (dispatch or InProcess()).ordered(run_group, tasks, options=(methods, executor))
+    for group, group_outcomes in zip(groups, outcomes, strict=True):
+        yield from zip(group, group_outcomes, strict=True)
+
+
+def run_group(_shared, specs, labels, cycle: DriveCycle, methods, executor: str) -> list[RunOutcome]:
+    """The outcomes of a group of runs that share a cycle and a step (a task: any process can
+    run it)."""
+    return run_vehicles(specs, labels, cycle, methods, executor)

@@ -267,14 +267,22 @@ class SweepVariants:
 
 
 @dataclass(frozen=True)
-class SweepChunk:
-    """One engine call of a sweep: a method's summaries of some valid variants (and their traces,
-    when kept), in the order of ``variants``; the summary's ``valid`` is 1 for a valid result."""
+class SweepPart:
+    """The results of a run of consecutive variants, ``first`` to ``first + count - 1``, with
+    every method: per method, each summary figure per variant (NaN where a variant has an
+    invalid config and was not simulated; ``valid`` among them, 1 a valid result), and each
+    simulated variant's trace when kept (method -> variant index -> trace). A method none of
+    the part's variants could be simulated with has no summary. A sweep's parts, in order, are
+    its whole table."""
 
-    method: str
-    variants: np.ndarray
-    summary: dict[str, np.ndarray]
-    traces: list[dict[str, np.ndarray]] | None
+    first: int
+    count: int
+    summaries: dict[str, dict[str, np.ndarray]]
+    traces: dict[str, dict[int, dict[str, np.ndarray]]] | None
+
+    @property
+    def variants(self) -> np.ndarray:
+        return np.arange(self.first, self.first + self.count)
 
 
 def sweep_variants(plan: SweepPlan) -> SweepVariants:
@@ -329,65 +337,69 @@ def chunk_vehicles(plan: SweepPlan, method: str) -> int:
     return int(min(CHUNK_VEHICLES[method], max(fits, CHUNK_MULTIPLE)))
 
 
-def sweep_chunks(plan: SweepPlan, variants: SweepVariants, keep_traces: bool, executor: str = DEFAULT_EXECUTOR):
-    """Simulate the valid variants, method by method, :func:`chunk_vehicles` at a time: yields a
-    :class:`SweepChunk` an engine call, so that whoever writes the results holds one chunk's
-    traces at a time. A forward chunk's summary carries each variant's SAE J2951 ratings
-    (``J2951_COLUMNS``), from its speed trace, kept for the chunk alone."""
-    base = spec_columns([plan.spec])
-    good = np.flatnonzero(variants.valid)
+def part_size(plan: SweepPlan) -> int:
+    """Variants a part of the sweep has by default: the smallest chunk of its methods."""
+    return min(chunk_vehicles(plan, method) for method in plan.methods)
+
+
+def part_ranges(count: int, size: int) -> list[tuple[int, int]]:
+    """(first variant, variants) of each part of a sweep of ``count`` variants, ``size`` a part."""
+    return [(first, min(size, count - first)) for first in range(0, count, size)]
+
+
+def simulate_part(plan: SweepPlan, first: int, table: dict[str, np.ndarray], valid: np.ndarray,
+                  keep_traces: bool, executor: str = DEFAULT_EXECUTOR) -> SweepPart:  # fmt: skip
+    """The part of the sweep that starts at variant ``first``: ``table`` holds its variants'
+    varied values and ``valid`` which of them have a valid config; each of those is simulated
+    with each method, a swept time step's values as separate engine calls. A forward summary
+    carries each variant's SAE J2951 ratings (``J2951_COLUMNS``), from its speed trace, kept for
+    the part alone. A plain function of its arguments: any process (a Dask worker) can run it."""
+    count = len(valid)
+    good = np.flatnonzero(valid)
     kinds = spec_kinds(plan.spec)
-    for method in plan.methods:
-        chunk = chunk_vehicles(plan, method)
-        forward = method == "forward"
-        for first in range(0, len(good), chunk):
-            index = good[first : first + chunk]
-            columns = _variant_columns(base, variants.table, index)
-            summary: dict[str, np.ndarray] = {}
-            traces: list = [None] * len(index) if keep_traces else None
-            for dt in np.unique(columns["simulation.time_step_s"]):  # a swept step runs as separate loops
-                mine = columns["simulation.time_step_s"] == dt
-                sub = {k: v[mine] for k, v in columns.items()}
-                vehicle = vehicle_records(sub, kinds)
-                driver = driver_records(sub, kinds, vehicle)
-                grid = cycle_grid(method, plan.cycle, float(dt))
-                result = simulate(method, vehicle, driver, grid, keep_traces, executor, keep_speeds=forward)
-                figures = dict(result.summary)
-                if forward:
-                    figures.update({f"j2951_{k}": v for k, v in batch_j2951(result, vehicle).items()})
-                for key, values in figures.items():
-                    summary.setdefault(key, np.full(len(index), np.nan))[mine] = values
-                if keep_traces:
-                    for j, position in enumerate(np.flatnonzero(mine)):
-                        traces[position] = result.trace_of(j)
-            summary["valid"] = is_valid(method, summary).astype(float)  # 1 a valid result, 0 not
-            yield SweepChunk(method, index, summary, traces)
+    columns = _variant_columns(spec_columns([plan.spec]), table, good)
+    summaries: dict[str, dict[str, np.ndarray]] = {}
+    traces: dict[str, dict[int, dict]] | None = {m: {} for m in plan.methods} if keep_traces else None
+    for method in plan.methods if good.size else ():
+        summary: dict[str, np.ndarray] = {}
+        for dt in np.unique(columns["simulation.time_step_s"]):  # a swept step runs as separate loops
+            mine = columns["simulation.time_step_s"] == dt
+            sub = {k: v[mine] for k, v in columns.items()}
+            vehicle = vehicle_records(sub, kinds)
+            driver = driver_records(sub, kinds, vehicle)
+            grid = cycle_grid(method, plan.cycle, float(dt))
+            forward = method == "forward"
+            result = simulate(method, vehicle, driver, grid, keep_traces, executor, keep_speeds=forward)
+            figures = dict(result.summary)
+            if forward:
+                figures.update({f"j2951_{k}": v for k, v in batch_j2951(result, vehicle).items()})
+            rows = good[mine]
+            for key, values in figures.items():
+                summary.setdefault(key, np.full(count, np.nan))[rows] = values
+            if keep_traces:
+                for j, row in enumerate(rows):
+                    traces[method][first + int(row)] = result.trace_of(j)
+        valid_result = is_valid(method, {k: v[good] for k, v in summary.items()})
+        summary["valid"] = np.full(count, np.nan)  # 1 a valid result, 0 not
+        summary["valid"][good] = valid_result
+        summaries[method] = summary
+    return SweepPart(first, count, summaries, traces)
 
 
-class SweepResults:
-    """A sweep's results gathered chunk by chunk: per method, each metric per variant (NaN where
-    a variant was not simulated), ``valid`` among them (1 a valid result, 0 not)."""
+def sweep_parts(plan: SweepPlan, variants: SweepVariants, keep_traces: bool, executor: str = DEFAULT_EXECUTOR,
+                size: int | None = None, dispatch=None):  # fmt: skip
+    """Every part of the sweep, in order (:func:`simulate_part`, ``size`` variants a part, by
+    default :func:`part_size`), run by ``dispatch`` (``studies.dispatch``: in this process, part
+    after part, by default; or on a Dask cluster): whoever writes them holds a few parts at a
+    time."""
+    from evcli.studies.dispatch import InProcess
 
-    def __init__(self, plan: SweepPlan, variants: SweepVariants):
-        self._variants = variants
-        # per method, each chunk's (variants, summary): its traces are not held
-        self._parts: dict[str, list[tuple[np.ndarray, dict]]] = {method: [] for method in plan.methods}
-
-    def add(self, chunk: SweepChunk) -> None:
-        self._parts[chunk.method].append((chunk.variants, chunk.summary))
-
-    def by_method(self) -> dict[str, dict[str, np.ndarray]]:
-        count, results = self._variants.count, {}
-        for method, parts in self._parts.items():
-            if not parts:
-                results[method] = {}
-                continue
-            index = np.concatenate([variants for variants, _ in parts])
-            results[method] = {
-                key: _scatter(count, index, np.concatenate([summary[key] for _, summary in parts]))
-                for key in parts[0][1]
-            }
-        return results
+    dispatch = dispatch or InProcess()
+    tasks = [
+        (first, {p: v[first : first + n] for p, v in variants.table.items()}, variants.valid[first : first + n])
+        for first, n in part_ranges(variants.count, size or part_size(plan))
+    ]
+    yield from dispatch.ordered(simulate_part, tasks, shared=plan, options=(keep_traces, executor))
 
 
 def variant_count(plan: SweepPlan) -> int:
@@ -399,15 +411,9 @@ def _variant_count(varies: list[Vary], samples: int | None) -> int:
     return samples if samples is not None else math.prod(len(v.values) for v in varies)
 
 
-def chunk_count(plan: SweepPlan) -> int:
-    """How many engine calls (chunks) a sweep makes at most (for the progress bar)."""
-    return sum(-(-variant_count(plan) // chunk_vehicles(plan, m)) for m in plan.methods)
-
-
-def _scatter(count: int, index: np.ndarray, values: np.ndarray) -> np.ndarray:
-    out = np.full(count, np.nan)
-    out[index] = values
-    return out
+def part_count(plan: SweepPlan, size: int | None = None) -> int:
+    """How many parts a sweep has (for the progress bar)."""
+    return -(-variant_count(plan) // (size or part_size(plan)))
 
 
 def trace_size_estimate_mb(plan: SweepPlan, variants: int) -> float:

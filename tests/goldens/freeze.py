@@ -10,6 +10,10 @@ Changed once since, on purpose: in the forward traces, the values of the rows wh
 held by its brakes at a standstill (it now shows no acceleration, no road load and no request,
 issue 13) were replaced by the new ones, and only those; every summary figure and every other
 trace value is still the one frozen before the rewrite.
+
+They were frozen with the Focus driven by its PID alone (the paper's eq. (1)); the config has
+since added the feed-forward (issue 17), and the goldens keep the paper's driver
+(``tests.conftest.focus_run_for_golden``), so that they still hold the engines to the same runs.
 """
 
 from __future__ import annotations
@@ -21,7 +25,7 @@ import numpy as np
 
 from evcli.inputs.cycles import resolve_cycle
 from evcli.inputs.spec import load_spec
-from tests.conftest import FOCUS_YAML, hilly_cycle, run_one
+from tests.conftest import FOCUS_YAML, focus_run_for_golden, hilly_cycle
 
 HERE = Path(__file__).resolve().parent
 CYCLES = ("udds", "us06", "hilly")
@@ -37,7 +41,7 @@ def main() -> None:
     focus = load_spec(FOCUS_YAML)
     for name in CYCLES:
         for method in METHODS:
-            summary, trace = run_one(focus, golden_cycle(name), method)
+            summary, trace = focus_run_for_golden(focus, golden_cycle(name), method)
             stride = ROW_STRIDE[method]
             np.savez_compressed(HERE / f"focus-{name}-{method}.npz", **{k: v[::stride] for k, v in trace.items()})
             (HERE / f"focus-{name}-{method}.json").write_text(json.dumps(summary, indent=1, sort_keys=True) + "\n")

@@ -1,0 +1,155 @@
+"""Where a study's parts run: in this process, one after another (:class:`InProcess`, the
+``local`` executor), or on a Dask cluster (:class:`DaskCluster`: an existing scheduler by its
+address, or a ``LocalCluster`` sized to this machine). Either way the results come back in the
+order of the tasks, whatever order the workers finish them in, so what is written from them is
+the same, byte for byte.
+
+A task is a plain function of picklable arguments (``sweep.simulate_part``, ``batch.run_group``).
+On a cluster the part of the arguments every task shares (a sweep's plan) is sent to every
+worker once; each worker process loads (or compiles) the kernels once, at its first task, and
+keeps them; a worker that dies has its tasks run again elsewhere (the scheduler's own
+rescheduling, and RETRIES more for a task that fails). See docs/cluster.md.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+from collections.abc import Callable, Iterator, Sequence
+
+from evcli.errors import ClusterError
+
+CONNECT_TIMEOUT_S = 10.0  # how long to wait for a scheduler given by its address
+RETRIES = 2  # runs more of a task that raised on a worker (a worker that died is the scheduler's)
+AHEAD_PER_THREAD = 2  # tasks in flight per worker thread, beyond the one whose result is awaited
+DASK_INSTALL_HINT = "pip install -e '.[dask]' (dask.distributed)"
+
+
+class InProcess:
+    """The tasks in this process, one after another, each when its result is asked for."""
+
+    def ordered(self, function: Callable, tasks: Sequence[tuple], shared=None, options: tuple = ()) -> Iterator:
+        """``function(shared, *task, *options)`` for each task, in order."""
+        for task in tasks:
+            yield function(shared, *task, *options)
+
+    def close(self) -> None:
+        pass
+
+
+class DaskCluster:
+    """The tasks on a Dask cluster: ``scheduler`` an address (``tcp://host:8786``), or None for a
+    ``LocalCluster`` of ``workers`` processes (default one a core), a thread each. Use as a
+    context manager: it connects (or starts the local cluster) on entry and lets go on exit."""
+
+    def __init__(self, scheduler: str | None = None, workers: int | None = None):
+        self.scheduler = scheduler
+        self.workers = workers
+        self._client = None
+        self._cluster = None
+
+    def __enter__(self) -> DaskCluster:
+        try:
+            import distributed
+        except ImportError:
+            raise ClusterError(
+                f"--executor dask needs dask.distributed, which is not installed: {DASK_INSTALL_HINT}"
+            ) from None
+        if self.scheduler is not None:
+            try:
+                self._client = distributed.Client(self.scheduler, timeout=CONNECT_TIMEOUT_S, set_as_default=False)
+            except (OSError, TimeoutError, ValueError) as exc:
+                raise ClusterError(
+                    f"--scheduler {self.scheduler}: no Dask scheduler answered within {CONNECT_TIMEOUT_S:g} s "
+                    f"({type(exc).__name__}: {_first_line(exc)})"
+                ) from None
+        else:
+            self._cluster = distributed.LocalCluster(
+                n_workers=self.workers or os.cpu_count() or 1,
+                threads_per_worker=1,
+                processes=True,
+                dashboard_address=None,
+                silence_logs=logging.ERROR,
+            )
+            self._client = distributed.Client(self._cluster, set_as_default=False)
+        try:
+            self._check_workers()
+            from evcli.studies.dask_worker import EvsimWorker
+
+            self._client.register_plugin(EvsimWorker(), name="evsim")
+        except BaseException:
+            self.close()
+            raise
+        return self
+
+    def __exit__(self, *exc_info) -> None:
+        self.close()
+
+    def close(self) -> None:
+        """Let go of the cluster (and stop the local one), cancelling what is still running."""
+        client, cluster, self._client, self._cluster = self._client, self._cluster, None, None
+        if client is not None:
+            client.close(timeout=CONNECT_TIMEOUT_S)
+        if cluster is not None:
+            cluster.close(timeout=CONNECT_TIMEOUT_S)
+
+    @property
+    def client(self):
+        return self._client
+
+    def _check_workers(self) -> None:
+        """Every worker runs the model this process runs (the same source hash), or none is used."""
+        from evcli.engine.kernel_cache import model_source_hash
+
+        here = model_source_hash()
+        try:
+            hashes = self._client.run(_worker_model_hash)
+        except Exception as exc:  # a worker without evsim cannot even unpickle the call
+            raise ClusterError(f"{self._where()}: a worker cannot run evsim ({_first_line(exc)})") from None
+        if not hashes:
+            raise ClusterError(f"{self._where()}: the cluster has no workers")
+        for address, theirs in sorted(hashes.items()):
+            if theirs != here:
+                raise ClusterError(
+                    f"{self._where()}: worker {address} runs another evsim model (source {theirs}, here {here}); "
+                    "install the same evsim on every worker"
+                )
+
+    def _where(self) -> str:
+        return f"--scheduler {self.scheduler}" if self.scheduler else "the local Dask cluster"
+
+    def thread_total(self) -> int:
+        return max(sum(self._client.nthreads().values()), 1)
+
+    def ordered(self, function: Callable, tasks: Sequence[tuple], shared=None, options: tuple = ()) -> Iterator:
+        """``function(shared, *task, *options)`` for each task on the cluster: at most
+        AHEAD_PER_THREAD tasks a worker thread in flight past the one awaited, each result
+        yielded in the order of the tasks."""
+        client = self._client
+        [shared_future] = client.scatter([shared], broadcast=True, hash=False)
+        ahead = AHEAD_PER_THREAD * self.thread_total()
+        futures: dict[int, object] = {}
+        submitted = 0
+        try:
+            for index in range(len(tasks)):
+                while submitted < len(tasks) and submitted <= index + ahead:
+                    futures[submitted] = client.submit(
+                        function, shared_future, *tasks[submitted], *options, retries=RETRIES, pure=False
+                    )
+                    submitted += 1
+                yield futures.pop(index).result()
+        finally:
+            for future in futures.values():
+                future.cancel()
+            shared_future.release()
+
+
+def _worker_model_hash() -> str:
+    from evcli.engine.kernel_cache import model_source_hash
+
+    return model_source_hash()
+
+
+def _first_line(exc: BaseException) -> str:
+    text = str(exc).strip()
+    return text.splitlines()[0] if text else type(exc).__name__
