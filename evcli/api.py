@@ -27,7 +27,7 @@ from evcli.inputs.spec import VehicleSpec
 from evcli.inputs.spec import load_spec as _load_spec_file
 from evcli.studies.run import RunOutcome, run_vehicles
 
-__all__ = ["Result", "config_path", "load_cycle", "load_spec", "read_sweep", "simulate"]
+__all__ = ["Result", "config_path", "load_cycle", "load_spec", "read_sweep", "simulate", "sweep"]
 
 
 def load_spec(name_or_path: str | Path) -> VehicleSpec:
@@ -118,6 +118,51 @@ def simulate(
     labels = [spec.name for spec in spec_list]
     results = [Result(o) for o in run_vehicles(spec_list, labels, drive_cycle, methods, executor)]
     return results if many else results[0]
+
+
+def sweep(
+    spec: VehicleSpec | str | Path,
+    cycle: DriveCycle | str,
+    vary: Sequence[str],
+    out: str | Path,
+    *,
+    method: str = "both",
+    samples: int | None = None,
+    seed: int = 0,
+    executor: str = "local",
+    scheduler: str | None = None,
+    workers: int | None = None,
+    chunk: int | None = None,
+    table_format: str = "auto",
+    force: bool = False,
+) -> Path:
+    """Run a sweep into the folder ``out`` as ``evsim sweep`` does (its table, sweep.md and
+    sweep.json; no figures, no traces) and return the folder; :func:`read_sweep` reads its table.
+    ``vary`` are ``PATH=start:stop:count`` or ``PATH=a,b,c``; ``executor`` is "local" (this
+    machine), "dask" (a Dask cluster: ``scheduler`` its address, or a LocalCluster of
+    ``workers`` processes) or "numpy"; ``chunk`` variants a part; ``table_format`` "auto",
+    "csv" or "parquet"."""
+    from evcli.outputs.folders import staged_folder
+    from evcli.outputs.sweep_report import table_format_for, write_sweep
+    from evcli.studies.dispatch import DaskCluster, InProcess
+    from evcli.studies.sweep import make_plan, sweep_parts, sweep_variants, variant_count
+
+    methods = METHODS if method == "both" else (method,)
+    if any(m not in METHODS for m in methods):
+        raise ConfigError(f"method: expected backward, forward or both (got {method!r})")
+    if executor not in ("local", "dask", "numpy", "compiled"):
+        raise ConfigError(f"executor: expected local, dask or numpy (got {executor!r})")
+    vehicle = spec if isinstance(spec, VehicleSpec) else load_spec(spec)
+    label = spec.name if isinstance(spec, VehicleSpec) else str(spec)
+    plan = make_plan(label, vehicle, cycle, list(vary), methods, samples, seed)
+    chosen = table_format_for(table_format, variant_count(plan))
+    where = DaskCluster(scheduler, workers) if executor == "dask" else InProcess()
+    engine = "numpy" if executor == "numpy" else "compiled"
+    with where as dispatch, staged_folder(Path(out), force) as (staging, _):
+        variants = sweep_variants(plan)
+        parts = sweep_parts(plan, variants, False, engine, chunk, dispatch)
+        write_sweep(staging, plan, variants, parts, plots=False, table_format=chosen)
+    return Path(out)
 
 
 def read_sweep(folder: str | Path):

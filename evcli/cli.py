@@ -137,7 +137,8 @@ def _dispatch(executor: StudyExecutor, scheduler: str | None, workers: int | Non
         for option, value in (("--scheduler", scheduler), ("--workers", workers)):
             if value is not None:
                 raise ClusterError(f"{option} {value}: is for --executor dask (got --executor {executor.value})")
-        yield ("compiled" if executor is StudyExecutor.local else executor.value), InProcess()
+        with InProcess() as here:
+            yield ("compiled" if executor is StudyExecutor.local else executor.value), here
         return
     if scheduler is not None and workers is not None:
         raise ClusterError(f"--workers {workers}: sizes the local cluster; a --scheduler's cluster has its own")

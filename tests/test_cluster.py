@@ -154,3 +154,16 @@ def test_ctrl_c_during_a_sweep_on_a_local_cluster_leaves_nothing(tmp_path):
     assert child.returncode == 130, stderr
     assert stderr.endswith("evsim: interrupted; no results were written\n"), stderr
     assert list(tmp_path.iterdir()) == []
+
+
+def test_the_python_api_sweeps_on_the_cluster(cluster, tmp_path):
+    """``evcli.sweep(..., executor="dask")``, the API's match of the option: the same table."""
+    args = ("focus", "ece15", ["body.mass_kg=1500:1900:9"])
+    local = evcli.sweep(*args, tmp_path / "local", method="backward", chunk=4)
+    on_dask = evcli.sweep(*args, tmp_path / "dask", method="backward", chunk=4, executor="dask",
+                          scheduler=cluster.scheduler_address, table_format="parquet")  # fmt: skip
+    from_csv, from_parquet = evcli.read_sweep(local), evcli.read_sweep(on_dask)
+    assert list(from_parquet.columns) == list(from_csv.columns) and len(from_parquet) == 9
+    np.testing.assert_allclose(from_parquet["backward.net_battery_energy_kwh"],
+                               from_csv["backward.net_battery_energy_kwh"], rtol=1e-9)  # fmt: skip
+    assert from_parquet["backward.net_battery_energy_kwh"].is_monotonic_increasing

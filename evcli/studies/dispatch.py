@@ -26,15 +26,19 @@ DASK_INSTALL_HINT = "pip install -e '.[dask]' (dask.distributed)"
 
 
 class InProcess:
-    """The tasks in this process, one after another, each when its result is asked for."""
+    """The tasks in this process, one after another, each when its result is asked for (a
+    context manager too, like :class:`DaskCluster`, with nothing to set up)."""
+
+    def __enter__(self) -> InProcess:
+        return self
+
+    def __exit__(self, *exc_info) -> None:
+        pass
 
     def ordered(self, function: Callable, tasks: Sequence[tuple], shared=None, options: tuple = ()) -> Iterator:
         """``function(shared, *task, *options)`` for each task, in order."""
         for task in tasks:
             yield function(shared, *task, *options)
-
-    def close(self) -> None:
-        pass
 
 
 class DaskCluster:
