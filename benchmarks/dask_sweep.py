@@ -86,7 +86,7 @@ def main(quick: bool) -> None:
             rows.append([method, f"{local['variants']:,}", part, local["parts"], f"{local['wall_s']:.2f}",
                          f"{dask['wall_s']:.2f}", f"{extra_s / local['parts'] * 1000:.0f}",
                          f"{extra_s / local['wall_s'] * 100:+.1f}"])  # fmt: skip
-    print("Dask's overhead against the part size (the cluster's start and stop included):\n")
+    print("Dask's overhead against the part size (from the cluster's first task; its start and stop not included):\n")
     headers = ["method", "variants", "part", "parts", "local s", "dask s", "extra ms a part", "overhead %"]
     print(tabulate(rows, headers=headers, tablefmt="github", disable_numparse=True))
 

@@ -43,6 +43,20 @@ def test_a_sweep_on_two_workers_is_the_local_sweep_bit_for_bit(cluster, tmp_path
     assert _files(tmp_path / "dask") == _files(tmp_path / "local")
     table = evcli.read_sweep(tmp_path / "local")
     assert len(table) == 36 and (table["valid"] == 0).sum() == 9  # the premise: invalid variants among them
+    # each worker made (compiled, or loaded from the cache) each kernel it needed once, and took
+    # it again for its later parts: 5 parts simulated (the first is all invalid), each asking for
+    # the backward and the forward drive, 10 asks in all, at most 2 of them made on each worker
+    with distributed.Client(cluster) as client:
+        kernels = client.run(_kernels_made_and_reused)
+    assert len(kernels) == 2 and sum(made + reused for made, reused in kernels.values()) == 10, kernels
+    assert all(made <= 2 for made, _ in kernels.values()), kernels
+
+
+def _kernels_made_and_reused() -> tuple[int, int]:
+    from evcli.engine import kernel
+
+    info = kernel.kernel_for.cache_info()
+    return info.misses, info.hits
 
 
 def test_a_worker_killed_mid_sweep_changes_nothing(tmp_path):
