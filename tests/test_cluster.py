@@ -60,36 +60,35 @@ def _kernels_made_and_reused() -> tuple[int, int]:
 
 
 def test_a_worker_killed_mid_sweep_changes_nothing(tmp_path):
-    """One of two workers is killed (SIGKILL) while it holds tasks, as the first part comes in:
-    its tasks run again, and the sweep is whole and the same as the local one."""
+    """One of two workers is killed (SIGKILL) while it holds a task, as soon as a written part
+    finds one busy: its tasks run again, and the sweep is whole and the same as the local one."""
     from evcli.outputs.sweep_report import write_sweep
     from evcli.studies.dispatch import DaskCluster
-    from evcli.studies.sweep import make_plan, sweep_parts, sweep_variants
+    from evcli.studies.sweep import make_plan, part_count, sweep_parts, sweep_variants
 
     spec = evcli.load_spec("focus")
-    plan = make_plan("focus", spec, "ece15", ["body.mass_kg=1400:2000:60"], ("backward", "forward"), None, 0)
+    plan = make_plan("focus", spec, "udds", ["body.mass_kg=1400:2000:640"], ("forward",), None, 0)
     variants = sweep_variants(plan)
     (tmp_path / "local").mkdir()
-    write_sweep(tmp_path / "local", plan, variants, sweep_parts(plan, variants, False, size=5), plots=False)
-    killed = []
+    write_sweep(tmp_path / "local", plan, variants, sweep_parts(plan, variants, False, size=64), plots=False)
+    killed, written = [], []
     with (
         distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0") as local,
         DaskCluster(local.scheduler_address) as dask,
     ):
 
         def kill_a_busy_worker(_done):
-            if killed:
-                return
+            written.append(1)
             busy = [address for address, tasks in dask.client.processing().items() if tasks]
-            assert busy, "no worker held a task"  # the premise: the kill lands mid-sweep
-            pid = dask.client.run(os.getpid, workers=[busy[0]])[busy[0]]
-            os.kill(pid, signal.SIGKILL)
-            killed.append(pid)
+            if busy and not killed:
+                pid = dask.client.run(os.getpid, workers=[busy[0]])[busy[0]]
+                os.kill(pid, signal.SIGKILL)
+                killed.append(len(written))
 
         (tmp_path / "dask").mkdir()
-        parts = sweep_parts(plan, variants, False, size=5, dispatch=dask)
+        parts = sweep_parts(plan, variants, False, size=64, dispatch=dask)
         write_sweep(tmp_path / "dask", plan, variants, parts, plots=False, progress=kill_a_busy_worker)
-    assert killed
+    assert killed and killed[0] < part_count(plan, 64)  # the premise: killed while parts were left
     assert _files(tmp_path / "dask") == _files(tmp_path / "local")
 
 
@@ -181,3 +180,16 @@ def test_the_python_api_sweeps_on_the_cluster(cluster, tmp_path):
     np.testing.assert_allclose(from_parquet["backward.net_battery_energy_kwh"],
                                from_csv["backward.net_battery_energy_kwh"], rtol=1e-9)  # fmt: skip
     assert from_parquet["backward.net_battery_energy_kwh"].is_monotonic_increasing
+
+
+def test_a_worker_with_another_evsim_is_refused(cluster, tmp_path, monkeypatch):
+    """The client's evsim differs from the workers' (as if edited after they started): refused in
+    one line naming a worker, before anything runs."""
+    from evcli.studies import dispatch
+
+    real = dispatch.evsim_source_hash
+    monkeypatch.setattr(dispatch, "evsim_source_hash", lambda: "0" * 16)  # this process only
+    result = invoke(*SWEEP, "--executor", "dask", "--scheduler", cluster.scheduler_address, "--out", tmp_path / "o")
+    assert result.exit_code == 2 and result.stderr.count("\n") == 1, result.stderr
+    assert f"runs another evsim (source {real()}, here {'0' * 16})" in result.stderr
+    assert not (tmp_path / "o").exists()

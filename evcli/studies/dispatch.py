@@ -13,13 +13,17 @@ rescheduling, and RETRIES more for a task that fails). See docs/cluster.md.
 
 from __future__ import annotations
 
+import contextlib
+import hashlib
 import logging
 import os
 from collections.abc import Callable, Iterator, Sequence
+from pathlib import Path
 
 from evcli.errors import ClusterError
 
 CONNECT_TIMEOUT_S = 10.0  # how long to wait for a scheduler given by its address
+WORKERS_TIMEOUT_S = 120.0  # how long to wait for a cluster's first worker (a queued job may take a while)
 RETRIES = 2  # runs more of a task that raised on a worker (a worker that died is the scheduler's)
 AHEAD_PER_THREAD = 2  # tasks in flight per worker thread, beyond the one whose result is awaited
 DASK_INSTALL_HINT = "pip install -e '.[dask]' (dask.distributed)"
@@ -68,14 +72,18 @@ class DaskCluster:
                     f"({type(exc).__name__}: {_first_line(exc)})"
                 ) from None
         else:
-            self._cluster = distributed.LocalCluster(
-                n_workers=self.workers or os.cpu_count() or 1,
-                threads_per_worker=1,
-                processes=True,
-                dashboard_address=":0",
-                silence_logs=logging.ERROR,
-            )
-            self._client = distributed.Client(self._cluster, set_as_default=False)
+            try:
+                self._cluster = distributed.LocalCluster(
+                    n_workers=self.workers or os.cpu_count() or 1,
+                    threads_per_worker=1,
+                    processes=True,
+                    dashboard_address=":0",
+                    silence_logs=logging.ERROR,
+                )
+                self._client = distributed.Client(self._cluster, set_as_default=False)
+            except Exception as exc:
+                self.close()
+                raise ClusterError(f"the local Dask cluster did not start ({_first_line(exc)})") from None
         try:
             self._check_workers()
             from evcli.studies.dask_worker import EvsimWorker
@@ -92,30 +100,35 @@ class DaskCluster:
     def close(self) -> None:
         """Let go of the cluster (and stop the local one), cancelling what is still running."""
         client, cluster, self._client, self._cluster = self._client, self._cluster, None, None
-        if client is not None:
-            client.close(timeout=CONNECT_TIMEOUT_S)
-        if cluster is not None:
-            cluster.close(timeout=CONNECT_TIMEOUT_S)
+        # on the way out of an interrupt or a lost cluster a close may fail too: what is being
+        # unwound is what the user is told, not the close's own trouble
+        with contextlib.suppress(Exception):
+            if client is not None:
+                client.close(timeout=CONNECT_TIMEOUT_S)
+        with contextlib.suppress(Exception):
+            if cluster is not None:
+                cluster.close(timeout=CONNECT_TIMEOUT_S)
 
     @property
     def client(self):
         return self._client
 
     def _check_workers(self) -> None:
-        """Every worker runs the model this process runs (the same source hash), or none is used."""
-        from evcli.engine.kernel_cache import model_source_hash
-
-        here = model_source_hash()
+        """The cluster has a worker (within WORKERS_TIMEOUT_S), and every worker runs the evsim
+        this process runs (the same source), or none is used."""
         try:
-            hashes = self._client.run(_worker_model_hash)
+            self._client.wait_for_workers(1, timeout=WORKERS_TIMEOUT_S)
+        except (TimeoutError, OSError):
+            raise ClusterError(f"{self._where()}: no worker joined within {WORKERS_TIMEOUT_S:g} s") from None
+        here = evsim_source_hash()
+        try:
+            hashes = self._client.run(_worker_source_hash)
         except Exception as exc:  # a worker without evsim cannot even unpickle the call
             raise ClusterError(f"{self._where()}: a worker cannot run evsim ({_first_line(exc)})") from None
-        if not hashes:
-            raise ClusterError(f"{self._where()}: the cluster has no workers")
         for address, theirs in sorted(hashes.items()):
             if theirs != here:
                 raise ClusterError(
-                    f"{self._where()}: worker {address} runs another evsim model (source {theirs}, here {here}); "
+                    f"{self._where()}: worker {address} runs another evsim (source {theirs}, here {here}); "
                     "install the same evsim on every worker"
                 )
 
@@ -142,16 +155,27 @@ class DaskCluster:
                     )
                     submitted += 1
                 yield futures.pop(index).result()
-        finally:
-            for future in futures.values():
-                future.cancel()
-            shared_future.release()
+        finally:  # what is left in flight is not wanted (an interrupt, a failed part); the
+            # client may be closed already when this runs, and then has nothing to cancel
+            with contextlib.suppress(Exception):
+                for future in futures.values():
+                    future.cancel()
+                shared_future.release()
 
 
-def _worker_model_hash() -> str:
-    from evcli.engine.kernel_cache import model_source_hash
+def evsim_source_hash() -> str:
+    """SHA-256 (first 16 hex digits) of every source file of the evcli package: two processes
+    with the same hash give the same numbers."""
+    root = Path(__file__).resolve().parents[1]
+    digest = hashlib.sha256()
+    for path in sorted(root.rglob("*.py")):
+        digest.update(str(path.relative_to(root)).encode() + b"\0" + path.read_bytes())
+    return digest.hexdigest()[:16]
 
-    return model_source_hash()
+
+def _worker_source_hash() -> str:
+    """:func:`evsim_source_hash` as a worker computes it (sent by name: the worker's own code)."""
+    return evsim_source_hash()
 
 
 def _first_line(exc: BaseException) -> str:
