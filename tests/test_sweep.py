@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import itertools
 import json
 
 import numpy as np
@@ -172,3 +173,22 @@ def test_a_sweep_says_when_it_compiles_its_kernel(tmp_path, monkeypatch):
     first = invoke(*args, tmp_path / "c")
     assert first.exit_code == 0
     assert first.stderr == f"evsim: note: {COMPILE_NOTICE}\n"
+
+
+def test_the_statistics_merged_part_by_part_are_those_of_the_whole():
+    """sweep.md's spread and sensitivities come from moments merged part by part: for parts of
+    any sizes they are numpy's standard deviation and least-squares slope of all the values."""
+    from evcli.outputs.sweep_report import _Moments
+
+    rng = np.random.default_rng(7)
+    x = rng.uniform(1400, 2000, 1000)
+    y = 0.004 * x + rng.normal(0.0, 0.5, 1000) + 6.0
+    moments = _Moments()
+    edges = [0, 1, 1, 7, 300, 301, 999, 1000]  # parts of one, of none, large and small
+    for first, last in itertools.pairwise(edges):
+        moments.add(x[first:last], y[first:last])
+    slope, elasticity = moments.sensitivity()
+    assert moments.n == 1000 and (moments.min_x, moments.max_x) == (x.min(), x.max())
+    assert slope == pytest.approx(np.polyfit(x, y, 1)[0], rel=1e-10)
+    assert elasticity == pytest.approx(slope * x.mean() / y.mean(), rel=1e-12)
+    assert moments.std_y == pytest.approx(np.std(y), rel=1e-12)

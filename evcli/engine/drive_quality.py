@@ -3,8 +3,9 @@ the SAE J2951 drive-quality ratings.
 
 At each time the driven speed must lie within [lowest schedule speed within t +/- 1 s - 2 mph,
 highest schedule speed within t +/- 1 s + 2 mph]. The J2951 ratings compare the driven trace with
-the schedule by the energy a vehicle of the given road load and test mass would need for each.
-See docs/drive-quality.md.
+the schedule by the energy a vehicle of the given road load and test mass would need for each;
+they are loops over the traces compiled by numba (one implementation: a run's one trace and a
+sweep's thousands, spread over the cores). See docs/drive-quality.md.
 """
 
 from __future__ import annotations

@@ -276,8 +276,8 @@ SENSITIVITY_OF = ("consumption_kwh_per_100km", "range_km")
 @dataclass
 class _Moments:
     """Count, means and co-moments of (x, y) pairs, merged part by part (the pairwise update of
-    Chan, Golub and LeVeque: exact, and the same whatever the parts' sizes, given their order),
-    with x's range."""
+    Chan, Golub and LeVeque: the figures of the whole, to rounding, whatever the parts' sizes,
+    and the same numbers every time the parts come in the same order), with x's range."""
 
     n: int = 0
     mean_x: float = 0.0
@@ -322,11 +322,11 @@ class _Moments:
 class SweepStatistics:
     """What sweep.md and the figures say of a sweep, gathered in one pass over its parts in
     order, without the table: per method, how many variants were simulated and why results are
-    not valid; over the valid results, each key metric's count, min, max and standard deviation
-    (exact), the best and worst consumption (exact), each varied value's least-squares
-    sensitivity of consumption and range (exact, from merged co-moments); and every figure of a
-    sample of at most SAMPLE_SIZE variants with a valid config (every one of a smaller sweep, a
-    seeded draw of a larger one), which the median and the figures come from."""
+    not valid; over every valid result, each key metric's count, min, max and standard deviation,
+    the best and worst consumption, and each varied value's least-squares sensitivity of
+    consumption and range (from merged co-moments); and every figure of a sample of at most
+    SAMPLE_SIZE variants with a valid config (every one of a smaller sweep, a seeded draw of a
+    larger one), which the median and the figures come from."""
 
     def __init__(self, plan: SweepPlan, variants: SweepVariants):
         self._variants = variants
@@ -366,7 +366,7 @@ class SweepStatistics:
             for key in [*KEY_METRICS, *(k for k in J2951_COLUMNS if k in summary)]:
                 values = summary[key][usable]
                 values = values[np.isfinite(values)]
-                self.metrics[method].setdefault(key, _Moments()).add(values, values)
+                self.metrics[method].setdefault(key, _Moments()).add(values, values)  # x = y: range, spread
             consumption = summary["consumption_kwh_per_100km"][usable]
             self._add_extremes(method, index[usable], consumption, summary["range_km"][usable])
             for path, values in self._variants.table.items():
