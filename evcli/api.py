@@ -144,21 +144,20 @@ def sweep(
     "csv" or "parquet"."""
     from evcli.outputs.folders import staged_folder
     from evcli.outputs.sweep_report import table_format_for, write_sweep
-    from evcli.studies.dispatch import DaskCluster, InProcess
+    from evcli.studies.dispatch import dispatch_for
     from evcli.studies.sweep import make_plan, sweep_parts, sweep_variants, variant_count
 
     methods = METHODS if method == "both" else (method,)
     if any(m not in METHODS for m in methods):
         raise ConfigError(f"method: expected backward, forward or both (got {method!r})")
-    if executor not in ("local", "dask", "numpy", "compiled"):
-        raise ConfigError(f"executor: expected local, dask or numpy (got {executor!r})")
     vehicle = spec if isinstance(spec, VehicleSpec) else load_spec(spec)
     label = spec.name if isinstance(spec, VehicleSpec) else str(spec)
     plan = make_plan(label, vehicle, cycle, list(vary), methods, samples, seed)
     chosen = table_format_for(table_format, variant_count(plan))
-    where = DaskCluster(scheduler, workers) if executor == "dask" else InProcess()
-    engine = "numpy" if executor == "numpy" else "compiled"
-    with where as dispatch, staged_folder(Path(out), force) as (staging, _):
+    with (
+        dispatch_for(executor, scheduler, workers) as (engine, dispatch),
+        staged_folder(Path(out), force) as (staging, _),
+    ):
         variants = sweep_variants(plan)
         parts = sweep_parts(plan, variants, False, engine, chunk, dispatch)
         write_sweep(staging, plan, variants, parts, plots=False, table_format=chosen)

@@ -22,7 +22,7 @@ from tabulate import tabulate
 
 from evcli import __version__, interrupts, units
 from evcli.engine.executors import COMPILE_NOTICE, EXECUTORS, kernel_is_compiled
-from evcli.errors import ClusterError, EvsimError, OutputError, SweepError
+from evcli.errors import EvsimError, OutputError, SweepError
 from evcli.inputs import resources, tracks
 from evcli.inputs.cycles import ALIASES, bundled_cycle_names, resolve_cycle
 from evcli.inputs.spec import flatten_spec, load_spec, plausibility_warnings, read_yaml, spec_from_mapping
@@ -42,7 +42,7 @@ from evcli.outputs.range_report import range_folder_files
 from evcli.outputs.run_report import fmt_figure, run_folder_files
 from evcli.outputs.sweep_report import PARQUET_FROM_VARIANTS, TABLE_FORMATS, table_format_for, write_sweep
 from evcli.studies.batch import DEFAULT_CYCLES, plan_batch, simulate_batch
-from evcli.studies.dispatch import DaskCluster, InProcess
+from evcli.studies.dispatch import STUDY_EXECUTORS, InProcess, dispatch_for
 from evcli.studies.label import label_of
 from evcli.studies.range import cycle_sequence, fully_charged, range_test
 from evcli.studies.run import check_driver_steps, run_vehicle
@@ -104,8 +104,8 @@ ExecutorOption = Annotated[
 ]
 
 
-# a study (batch, sweep) may also run on a Dask cluster; "local" is this process, compiled
-StudyExecutor = StrEnum("StudyExecutor", {"local": "local", "dask": "dask", **{name: name for name in EXECUTORS}})
+# a study (batch, sweep) may also run on a Dask cluster ("local": this process, compiled)
+StudyExecutor = StrEnum("StudyExecutor", {name: name for name in STUDY_EXECUTORS})
 StudyExecutorOption = Annotated[
     StudyExecutor,
     typer.Option(
@@ -128,22 +128,6 @@ WorkersOption = Annotated[
     typer.Option("--workers", min=1, metavar="N", help="With --executor dask and no --scheduler: the "
                  "LocalCluster's worker processes (default: one a core)."),
 ]  # fmt: skip
-
-
-@contextmanager
-def _dispatch(executor: StudyExecutor, scheduler: str | None, workers: int | None):
-    """(the engine's executor, where the study's tasks run) for --executor, --scheduler, --workers."""
-    if executor is not StudyExecutor.dask:
-        for option, value in (("--scheduler", scheduler), ("--workers", workers)):
-            if value is not None:
-                raise ClusterError(f"{option} {value}: is for --executor dask (got --executor {executor.value})")
-        with InProcess() as here:
-            yield ("compiled" if executor is StudyExecutor.local else executor.value), here
-        return
-    if scheduler is not None and workers is not None:
-        raise ClusterError(f"--workers {workers}: sizes the local cluster; a --scheduler's cluster has its own")
-    with DaskCluster(scheduler, workers) as cluster:
-        yield "compiled", cluster
 
 
 def _note_compiling(executor, quiet: bool) -> None:
@@ -428,7 +412,7 @@ def batch(
         for cycle in {p.cycle.name: p.cycle for p in plans}.values():
             _say_repairs(cycle)
         with (
-            _dispatch(executor, scheduler, workers) as (engine, dispatch),
+            dispatch_for(executor.value, scheduler, workers) as (engine, dispatch),
             staged_folder(out, force) as (staging, written),
             _progress_bar(len(plans), quiet) as advance,
         ):
@@ -541,7 +525,7 @@ def sweep(
             )
         chosen_format = table_format_for(table_format.value, variant_count(plan))
         with (
-            _dispatch(executor, scheduler, workers) as (engine, dispatch),
+            dispatch_for(executor.value, scheduler, workers) as (engine, dispatch),
             staged_folder(target_out, force) as (staging, written),
             _progress_bar(part_count(plan, chunk), quiet) as advance,
         ):

@@ -138,4 +138,6 @@ def test_every_bundled_config_drives_within_one_percent_of_backward(config):
         gap = forward["net_battery_energy_kwh"] / backward["net_battery_energy_kwh"] - 1.0
         assert abs(gap) < 0.01, f"{config} on {name}: forward - backward {gap:+.2%}"
         assert abs(outcome.j2951["eer_pct"]) < 0.1, f"{config} on {name}"
-    assert followed >= len(bundled_cycle_names()) - 1  # the premise: it follows (nearly) every cycle
+    # and the premise: with the feed-forward every config follows every bundled cycle (the tuning
+    # table of docs/drive-quality.md, "cannot follow: none"), so no cycle was passed over
+    assert followed == len(bundled_cycle_names())

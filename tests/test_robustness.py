@@ -317,8 +317,11 @@ def test_a_battery_at_its_power_limit_never_goes_below_its_minimum_voltage(focus
         _, trace = run_one(variant(weak_pack, **{"simulation.time_step_s": step_s}), resolve_cycle("us06"), method)
         voltage_miss_v.append(340.0 - trace["battery_voltage_v"].min())
         power_over_w.append(trace["battery_power_w"].max() - 34_000.0)
-    assert 0.0 < voltage_miss_v[0] < 340.0 * 2e-4 and 0.0 < power_over_w[0] < 34_000.0 * 5e-3  # 0.04 V, 120 W
+    # what is claimed is the order: a first-order miss halves with the step (a second-order one
+    # would quarter, and one from anything else would not shrink); the caps say it stays a
+    # numerical miss of a step's prediction, not a lost limit (measured 0.04 V and 120 W)
     assert voltage_miss_v[1] < 0.55 * voltage_miss_v[0] and power_over_w[1] < 0.55 * power_over_w[0]
+    assert 0.0 < voltage_miss_v[0] < 340.0 * 2e-4 and 0.0 < power_over_w[0] < 34_000.0 * 5e-3
     _, paper = run_one(paper_driver(weak_pack), resolve_cycle("us06"), method)
     assert paper["battery_voltage_v"].min() >= 340.0 * (1 - 1e-5)  # 0.001 V: the PID alone's smooth pedal
     assert paper["battery_power_w"].max() <= 34_000.0 * (1 + 1e-4)

@@ -11,14 +11,13 @@ sweep's thousands, spread over the cores). See docs/drive-quality.md.
 from __future__ import annotations
 
 import functools
-from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 from numba.extending import register_jitable
 from numpy.lib.stride_tricks import sliding_window_view
 
 from evcli import units
-from evcli.engine.threads import thread_count
+from evcli.engine.threads import share_out
 from evcli.physics.components import CoastdownRoadLoad
 from evcli.smoothing import centred_mean
 
@@ -167,24 +166,15 @@ def j2951_ratings_of_batch(time_s, driven_mps, schedule_mps, driven_rows, f0_n, 
         target = j2951_smoothed(np.interp(grid_s, time_s[:rows], schedule_mps[:rows]))
         index = np.flatnonzero(driven_rows == rows)
         out = np.empty((len(index), 9))
-        _in_threads(rate, index, out, grid_s, time_s, driven_mps, target, int(rows), on_grid, *road)
+        _rate_in_threads(rate, index, out, (grid_s, time_s, driven_mps, target, int(rows), on_grid, *road))
         terms[index] = out
     return _ratings(terms)
 
 
-def _in_threads(rate, index, out, *inputs) -> None:
-    """``rate`` over the traces ``index`` into ``out``, shared out to a thread a core for many
-    (the compiled loop releases the GIL)."""
-    cores = thread_count()
-    if len(index) < RATED_IN_THREADS_FROM or cores == 1:
-        rate(index, out, *inputs)
-        return
-    share = -(-len(index) // cores)
-    with ThreadPoolExecutor(max_workers=cores) as pool:
-        runs = [pool.submit(rate, index[first : first + share], out[first : first + share], *inputs)
-                for first in range(0, len(index), share)]  # fmt: skip
-        for run in runs:
-            run.result()
+def _rate_in_threads(rate, index: np.ndarray, out: np.ndarray, inputs: tuple) -> None:
+    """``rate`` over the traces ``index`` into ``out``, a share of them a thread for many."""
+    share_out(lambda first, last: rate(index[first:last], out[first:last], *inputs), len(index),
+              alone_below=RATED_IN_THREADS_FROM)  # fmt: skip
 
 
 def _ratings(terms: np.ndarray) -> dict[str, np.ndarray]:

@@ -9,7 +9,6 @@ calls load it from the cache (``kernel_cache.py``)."""
 from __future__ import annotations
 
 import functools
-from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
@@ -25,7 +24,7 @@ from evcli.engine.step import (
     initial_state,
     vehicle_with,
 )
-from evcli.engine.threads import thread_count
+from evcli.engine.threads import share_out
 from evcli.engine.totals import add_step, initial_totals
 from evcli.physics import battery
 
@@ -134,13 +133,5 @@ def drive_each(forward, vehicle, driver, table, start, course_m, course_grade_fr
     kernel = kernel_for(bool(forward), keep, bool(forward and any_feedforward), bool(forward and has_grade))
     inputs = (pack(vehicle), lane(vehicle, 0), pack(driver), lane(driver, 0), table, start, course_m,
               course_grade_frac, options, time_step_s)  # fmt: skip
-    cores = thread_count()
-    if count < PARALLEL_FROM_VEHICLES or cores == 1:
-        kernel(*inputs, 0, count, rows, speeds, totals_out)
-        return
-    share = -(-count // (cores * BLOCK)) * BLOCK  # whole blocks a thread
-    with ThreadPoolExecutor(max_workers=cores) as pool:
-        runs = [pool.submit(kernel, *inputs, first, min(first + share, count), rows, speeds, totals_out)
-                for first in range(0, count, share)]  # fmt: skip
-        for run in runs:
-            run.result()
+    share_out(lambda first, last: kernel(*inputs, first, last, rows, speeds, totals_out), count, BLOCK,
+              PARALLEL_FROM_VEHICLES)  # fmt: skip

@@ -54,13 +54,19 @@ def cached_in_evsim_cache(function):
 
 @functools.cache  # read once a process: the note before compiling and the kernel's import both ask
 def model_source_hash() -> str:
-    """SHA-256 (first 16 hex digits) of the model's source files."""
+    """:func:`source_hash` of the model's source files (MODEL_SOURCES)."""
+    return source_hash(MODEL_SOURCES)
+
+
+def source_hash(entries) -> str:
+    """SHA-256 (first 16 hex digits) of the package's source files ``entries`` (files, or folders
+    and every .py below them), each with its path in the package."""
     root = Path(__file__).resolve().parents[1]
     digest = hashlib.sha256()
-    for entry in MODEL_SOURCES:
+    for entry in entries:
         path = root / entry
-        for file in sorted(path.glob("*.py")) if path.is_dir() else [path]:
-            digest.update(file.name.encode() + b"\0" + file.read_bytes())
+        for file in sorted(path.rglob("*.py")) if path.is_dir() else [path]:
+            digest.update(str(file.relative_to(root)).encode() + b"\0" + file.read_bytes())
     return digest.hexdigest()[:16]
 
 

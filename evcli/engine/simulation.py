@@ -95,7 +95,8 @@ def batch_j2951(result: BatchResult, vehicle: Vehicle) -> dict[str, np.ndarray]:
     result that kept its traces or its speeds, against the schedule, over the rows it drove."""
     grid = result.grid
     if result.trace is not None:
-        speeds, driven_rows = result.trace.rows[:, :, TRACE_COLUMNS.index("speed_mps")], result.trace.driven_rows
+        speed_column = TRACE_COLUMNS.index("speed_mps")  # contiguous, as the kept speeds are (one compiled rater)
+        speeds, driven_rows = np.ascontiguousarray(result.trace.rows[:, :, speed_column]), result.trace.driven_rows
     elif result.speeds_mps is not None:
         speeds, driven_rows = result.speeds_mps, result.driven_rows
     else:

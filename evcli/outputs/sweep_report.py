@@ -182,6 +182,10 @@ class SweepTable:
     def end(self) -> None:
         raise NotImplementedError
 
+    def abandon(self) -> None:
+        """Close what was opened, unfinished (the staging folder goes whole)."""
+        raise NotImplementedError
+
 
 class CsvTable(SweepTable):
     """sweep.csv: numbers to 10 significant digits, a blank for NaN, the reason quoted where it
@@ -351,7 +355,7 @@ class SweepStatistics:
 
     def has_results(self, method: str) -> bool:
         """Whether any variant was simulated with ``method``."""
-        return bool(self._sampled[method]) or self.simulated[method] > 0
+        return self.simulated[method] > 0
 
     def add(self, part: SweepPart) -> None:
         index = part.variants
@@ -392,9 +396,12 @@ class SweepStatistics:
             self.extremes[method][1] = (float(consumption[high]), int(index[high]), float(range_km[high]))
 
     def sample_of(self, method: str) -> dict[str, np.ndarray]:
-        """Every figure of ``method`` for the sampled variants, in the order of ``sample_index``."""
+        """Every figure of ``method`` for the sampled variants, in the order of ``sample_index``
+        (the parts' pieces put together once, when first asked for after the last part)."""
         parts = self._sampled[method]
-        return {key: np.concatenate([p[key] for p in parts]) for key in parts[0]} if parts else {}
+        if len(parts) > 1:
+            self._sampled[method] = parts = [{key: np.concatenate([p[key] for p in parts]) for key in parts[0]}]
+        return parts[0] if parts else {}
 
     def median(self, method: str, key: str) -> float:
         """The median of ``key`` over the sample's valid results."""
@@ -406,7 +413,7 @@ class SweepStatistics:
         """(varied values, valid config, per method every figure) of the sampled variants: what
         the figures are drawn from."""
         table = {path: values[self.sample_index] for path, values in self._variants.table.items()}
-        results = {m: self.sample_of(m) for m in self.methods if self._sampled[m]}
+        results = {m: self.sample_of(m) for m in self.methods if self.has_results(m)}
         return table, np.ones(self.sample_size, dtype=bool), results
 
 

@@ -14,11 +14,10 @@ rescheduling, and RETRIES more for a task that fails). See docs/cluster.md.
 from __future__ import annotations
 
 import contextlib
-import hashlib
 import logging
 import os
 from collections.abc import Callable, Iterator, Sequence
-from pathlib import Path
+from contextlib import contextmanager
 
 from evcli.errors import ClusterError
 
@@ -27,6 +26,28 @@ WORKERS_TIMEOUT_S = 120.0  # how long to wait for a cluster's first worker (a qu
 RETRIES = 2  # runs more of a task that raised on a worker (a worker that died is the scheduler's)
 AHEAD_PER_THREAD = 2  # tasks in flight per worker thread, beyond the one whose result is awaited
 DASK_INSTALL_HINT = "pip install -e '.[dask]' (dask.distributed)"
+# where a study runs: local (this process, the compiled kernels), dask, or an engine by its name
+STUDY_EXECUTORS = ("local", "dask", "compiled", "numpy")
+
+
+@contextmanager
+def dispatch_for(executor: str, scheduler: str | None = None, workers: int | None = None):
+    """(the engine's executor, where the study's tasks run) for ``executor`` (STUDY_EXECUTORS),
+    a Dask ``scheduler`` address and a local cluster's ``workers``: a context, the cluster let go
+    at its end."""
+    if executor not in STUDY_EXECUTORS:
+        raise ClusterError(f"--executor {executor}: expected one of {', '.join(STUDY_EXECUTORS)}")
+    if executor != "dask":
+        for option, value in (("--scheduler", scheduler), ("--workers", workers)):
+            if value is not None:
+                raise ClusterError(f"{option} {value}: is for --executor dask (got --executor {executor})")
+        with InProcess() as here:
+            yield ("compiled" if executor == "local" else executor), here
+        return
+    if scheduler is not None and workers is not None:
+        raise ClusterError(f"--workers {workers}: sizes the local cluster; a --scheduler's cluster has its own")
+    with DaskCluster(scheduler, workers) as cluster:
+        yield "compiled", cluster
 
 
 class InProcess:
@@ -164,13 +185,11 @@ class DaskCluster:
 
 
 def evsim_source_hash() -> str:
-    """SHA-256 (first 16 hex digits) of every source file of the evcli package: two processes
-    with the same hash give the same numbers."""
-    root = Path(__file__).resolve().parents[1]
-    digest = hashlib.sha256()
-    for path in sorted(root.rglob("*.py")):
-        digest.update(str(path.relative_to(root)).encode() + b"\0" + path.read_bytes())
-    return digest.hexdigest()[:16]
+    """The hash of every source file of the evcli package (``kernel_cache.source_hash``): two
+    processes with the same hash give the same numbers."""
+    from evcli.engine.kernel_cache import source_hash
+
+    return source_hash(("",))
 
 
 def _worker_source_hash() -> str:
