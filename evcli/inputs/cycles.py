@@ -122,8 +122,28 @@ class DriveCycle:
         speed_mps = np.interp(time_s, self.time_s, self.speed_mps)
         grade_frac = np.interp(time_s, self.time_s, self.grade_frac)
         aux_w = np.interp(time_s, self.time_s, self.aux_w)
-        elevation_m = None if self.elevation_m is None else np.interp(time_s, self.time_s, self.elevation_m)
+        elevation_m = None if self.elevation_m is None else self.heights_at(time_s)
         return CycleGrid(self, time_s, dt_s, speed_mps, grade_frac, aux_w, elevation_m)
+
+    def heights_at(self, time_s: np.ndarray) -> np.ndarray:
+        """The road's height at times within the cycle  [m]: linear in the *distance* the schedule
+        covers between two samples, not in time. The speed is linear in time between samples, so
+        the distance is quadratic; a height linear in time would put the rise of a whole interval
+        on its first few metres after a stop (a hill start at ten times its grade at a 0.1 s step).
+        Read this way, every step inside one interval of the cycle meets that interval's grade,
+        whatever the step. Within an interval the schedule stands still in, the height (if it
+        changes there: a range test's repetitions joined) moves linearly in time over no distance."""
+        last = len(self.time_s) - 2
+        i = np.clip(np.searchsorted(self.time_s, time_s, side="right") - 1, 0, last)
+        interval_s = self.time_s[i + 1] - self.time_s[i]
+        into_s = np.clip(time_s - self.time_s[i], 0.0, interval_s)
+        start_mps, end_mps = self.speed_mps[i], self.speed_mps[i + 1]
+        covered_m = start_mps * into_s + 0.5 * (end_mps - start_mps) / interval_s * into_s**2
+        whole_m = 0.5 * (start_mps + end_mps) * interval_s
+        with np.errstate(divide="ignore", invalid="ignore"):
+            share = np.where(whole_m > 0.0, covered_m / whole_m, into_s / interval_s)
+        share = np.clip(share, 0.0, 1.0)
+        return self.elevation_m[i] + share * (self.elevation_m[i + 1] - self.elevation_m[i])
 
 
 @dataclass(frozen=True)
@@ -237,7 +257,13 @@ def load_cycle_csv(path: Path | str, name: str | None = None) -> DriveCycle:
     steps and gaps are noted (the engines interpolate linearly onto their own grid).
     """
     path = Path(path)
-    text = read_text(path, MAX_CYCLE_BYTES, "cycle CSV", CycleError, encoding="utf-8-sig")
+    return parse_cycle_text(path, read_text(path, MAX_CYCLE_BYTES, "cycle CSV", CycleError, encoding="utf-8-sig"), name)
+
+
+def parse_cycle_text(path: Path, text: str, name: str | None = None, hint: bool = True) -> DriveCycle:
+    """A cycle CSV's text (read from ``path``, or about to be written there: the track import
+    holds what it writes to these same rules) as a validated cycle; see :func:`load_cycle_csv`.
+    ``hint``: a refused height names the track import, which makes a cycle of a logged one."""
     if "\x00" in text:
         raise CycleError(f"{path}: contains NUL bytes; expected a CSV text file")
     rows = csv_rows(path, text, CycleError)
@@ -289,7 +315,7 @@ def load_cycle_csv(path: Path | str, name: str | None = None) -> DriveCycle:
     elevation_m = data.get("elevation_m")
     if elevation_m is not None:
         grade_frac = sample_grade_frac(time_s, speed_mps, elevation_m)
-        _check_climb(path, lines, time_s, speed_mps, elevation_m)
+        _check_climb(path, lines, time_s, speed_mps, elevation_m, hint)
     else:
         grade_frac = units.pct_to_frac(data.get("grade_pct", np.zeros_like(time_s)))
     return DriveCycle(
@@ -314,7 +340,7 @@ def sample_grade_frac(time_s: np.ndarray, speed_mps: np.ndarray, elevation_m: np
     return grade_from_rise(around_rise_m, around_m)
 
 
-def _check_climb(path: Path, lines, time_s, speed_mps, elevation_m) -> None:
+def _check_climb(path: Path, lines, time_s, speed_mps, elevation_m, hint: bool = True) -> None:
     """An elevation that changes while the vehicle stands still, or more steeply than
     MAX_ABS_GRADE_PCT over the distance it covers, is not a road's (a unit or logging fault)."""
     step_m = step_distances_m(time_s, speed_mps)
@@ -326,6 +352,7 @@ def _check_climb(path: Path, lines, time_s, speed_mps, elevation_m) -> None:
         raise CycleError(
             f"{path}: row {lines[i + 1]}: elevation_m changes by {rise_m[i]:.3g} m over {step_m[i]:.3g} m of road "
             f"(from row {lines[i]}); expected at most a {MAX_ABS_GRADE_PCT:g} % grade, and no change at a standstill"
+            + (f" (a logged height: 'evsim cycles import {path.name}' carries it along the road and smooths it)" * hint)
         )
 
 
