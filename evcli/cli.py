@@ -22,7 +22,7 @@ from tabulate import tabulate
 
 from evcli import __version__, interrupts, units
 from evcli.engine.executors import COMPILE_NOTICE, EXECUTORS, kernel_is_compiled
-from evcli.errors import EvsimError, OutputError, SweepError
+from evcli.errors import EvsimError, SweepError
 from evcli.inputs import resources, tracks
 from evcli.inputs.cycles import ALIASES, bundled_cycle_names, resolve_cycle
 from evcli.inputs.spec import flatten_spec, load_spec, plausibility_warnings, read_yaml, spec_from_mapping
@@ -30,6 +30,7 @@ from evcli.outputs.batch_report import batch_files, summary_table, write_batch
 from evcli.outputs.diff import diff_json, diff_markdown, diff_results, load_results
 from evcli.outputs.folders import (
     Outcome,
+    check_import_target,
     check_writable,
     committed_folders,
     staged_folder,
@@ -660,32 +661,48 @@ def import_track(
         Path,
         typer.Argument(
             metavar="TRACK",
-            help="A GPX track (.gpx), or a CSV log (.csv) of time_s, latitude_deg, longitude_deg and "
-            "optionally elevation_m and a speed column.",
+            help="A GPX track (.gpx), or a CSV log (.csv) of time_s with latitude_deg and longitude_deg, or a "
+            "speed column, or both, and optionally elevation_m.",
         ),
     ],
     out: Annotated[
         Path | None,
-        typer.Option("--out", "-o", metavar="CSV", help="The cycle CSV to write. Default: TRACK's name .csv."),
+        typer.Option(
+            "--out", "-o", metavar="CSV", help="The cycle CSV to write. Default: TRACK's name with -cycle.csv, here."
+        ),
     ] = None,
     smooth_m: Annotated[
         float,
         typer.Option(
-            "--smooth-m", min=0.0, metavar="M", help="Window of the elevation's moving average along the road [m]."
+            "--smooth-m",
+            min=0.0,
+            max=tracks.MAX_SMOOTH_M,
+            metavar="M",
+            help="Window of the elevation's moving average along the road [m].",
         ),
     ] = tracks.SMOOTH_M,
-    force: Annotated[bool, typer.Option("--force", help="Replace CSV if it exists.")] = False,
+    smooth_s: Annotated[
+        float,
+        typer.Option(
+            "--smooth-s",
+            min=0.0,
+            max=tracks.MAX_SMOOTH_S,
+            metavar="S",
+            help="Window of the speed's moving average [s]; 0: none.",
+        ),
+    ] = 0.0,
+    force: Annotated[bool, typer.Option("--force", help="Replace CSV if it exists (never TRACK itself).")] = False,
     quiet: QuietOption = False,
 ) -> None:
-    """Make a drive cycle of a GPS track: speed from the positions (or the logged speed), the
-    elevation smoothed along the road, stops and gaps found and reported; write it as a cycle CSV
-    (time_s, speed_kmh, elevation_m) that --cycle takes, and print its statistics."""
-    target = out if out is not None else Path(f"{track.stem}.csv")
+    """Make a drive cycle of a GPS track or a logged drive: speed from the positions (a monotone
+    cubic through the fixes) or the logged speed, the elevation carried along the road and
+    smoothed, jumps, spikes, stops and gaps found and reported; write it as a cycle CSV (time_s,
+    speed_kmh, elevation_m) that --cycle takes, and print its statistics."""
+    target = out if out is not None else Path(f"{track.stem}-cycle.csv")
     try:
-        if target.exists() and not force:
-            raise OutputError(f"{target}: exists; give --force to replace it, or --out another file")
-        imported = tracks.track_to_cycle(tracks.read_track(track), target.stem, smooth_m)
-        write_file(target, tracks.cycle_csv(imported, track.name))
+        check_import_target(track, target, force)
+        imported = tracks.track_to_cycle(tracks.read_track(track), target.stem, smooth_m, smooth_s)
+        write_file(target, tracks.cycle_csv(imported, track.name, target))
     except EvsimError as exc:
         _fail(str(exc), exc.exit_code)
     for note in imported.notes:

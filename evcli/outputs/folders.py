@@ -88,6 +88,25 @@ def write_files(folder: Path, files: dict) -> None:
             os.fsync(f.fileno())
 
 
+def check_import_target(source: Path, target: Path, force: bool) -> None:
+    """``target`` may receive what evsim makes of ``source``: never ``source`` itself (not even
+    with ``force``: the user's input would be lost), never something other than a regular file
+    (a device, a folder, a pipe: replacing it is not writing a file), and an existing file only
+    with ``force``."""
+    if not os.path.lexists(target):
+        return
+    try:
+        same = os.path.exists(source) and os.path.samefile(source, target)
+    except OSError:
+        same = False
+    if same:
+        raise OutputError(f"{target}: is the input itself; give --out another file (evsim never writes over its input)")
+    if not target.is_file() or target.is_symlink():
+        raise OutputError(f"{target}: exists and is not a regular file; give --out a file to write")
+    if not force:
+        raise OutputError(f"{target}: exists; give --force to replace it, or --out another file")
+
+
 def write_file(target: Path, text: str) -> None:
     """Write one text file whole or not at all: into a hidden file beside it, flushed, then
     renamed over ``target``."""
