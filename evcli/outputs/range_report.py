@@ -53,6 +53,9 @@ def range_document(outcome: RangeOutcome) -> dict:
             "sha256": unit.content_hash(),
             "duration_s": unit.duration_s,
             "distance_km": unit.distance_m / units.M_PER_KM,
+            "height_change_m": outcome.height_change_m,
+            "height_energy_share_pct": 100 * outcome.height_energy_share,
+            "height_note": outcome.height_note,
         },
         "inputs": flatten_spec(outcome.spec),
         "methods": {method: engine_document(e) for method, e in outcome.engines.items()},
@@ -72,6 +75,8 @@ def range_markdown(outcome: RangeOutcome, figures: list[str] = ()) -> str:
         "while the vehicle is off); each engine drives until it can go no further (SAE J1634 single-cycle test).",
         "",
     ]
+    if outcome.height_note:
+        lines += [f"Note: {outcome.height_note}.", ""]
     figures_of = [  # label, unit, the engine's figure as text
         ("Range", "km", lambda e: fmt_figure(e.range_km, 2)),
         ("Range", "mi", lambda e: fmt_figure(e.range_mi, 2)),

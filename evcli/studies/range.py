@@ -35,6 +35,7 @@ from evcli.inputs.spec import VehicleSpec
 from evcli.physics import battery
 from evcli.studies.run import check_driver_steps, stretches
 
+MAX_HEIGHT_ENERGY_SHARE = 0.01  # a repetition's net height change may be worth at most 1 % of its battery energy
 MAX_REPETITIONS = 2_000  # a limit on the work one range test may ask for (the Focus takes ~17 UDDS)
 REPETITION_MARGIN = 1.25  # repetitions laid out beyond the estimate, for the forward engine's own consumption
 STANDSTILL_MPS = 0.01  # a cycle repeated must start and end slower than this
@@ -103,6 +104,21 @@ class RangeOutcome:
     unit: DriveCycle  # one repetition
     repetitions_laid: int  # how many the schedule held
     engines: dict[str, EngineRange]
+    height_change_m: float = 0.0  # where one repetition ends against where it starts (they add up)
+    height_energy_share: float = 0.0  # m g of that against one repetition's battery energy (backward)
+
+    @property
+    def height_note(self) -> str | None:
+        """What the repetitions' net height change does to the range, if they have one."""
+        if self.height_change_m == 0.0:
+            return None
+        return (
+            f"one repetition ends {abs(self.height_change_m):.2f} m {'above' if self.height_change_m > 0 else 'below'} "
+            f"where it starts, and the repetitions add up (each starts where the one before ended): m g h of that is "
+            f"{100 * self.height_energy_share:.2f} % of a repetition's battery energy, so the range carries about as "
+            f"much of a {'loss' if self.height_change_m > 0 else 'gain'} (at most "
+            f"{100 * MAX_HEIGHT_ENERGY_SHARE:g} % is accepted)"
+        )
 
 
 def fully_charged(spec: VehicleSpec) -> VehicleSpec:
@@ -146,6 +162,7 @@ def range_test(
             f"{config_label}: one repetition of {unit.name} takes no energy from the battery "
             f"({per_unit_kwh:.4g} kWh net): it would never run empty"
         )
+    height_m, height_share = _height_change(unit, vehicle, per_unit_kwh, config_label)
     laid = min(max(math.ceil(usable_kwh / per_unit_kwh * REPETITION_MARGIN) + 1, 2), MAX_REPETITIONS)
     engines: dict[str, EngineRange] = {}
     pending = list(methods)
@@ -165,7 +182,25 @@ def range_test(
                     f"({laid * unit.distance_m / units.M_PER_KM:,.0f} km); evsim lays out at most {MAX_REPETITIONS}"
                 )
             laid = min(2 * laid, MAX_REPETITIONS)
-    return RangeOutcome(spec, config_label, unit, laid, {m: engines[m] for m in methods})
+    return RangeOutcome(spec, config_label, unit, laid, {m: engines[m] for m in methods}, height_m, height_share)
+
+
+def _height_change(unit: DriveCycle, vehicle, per_unit_kwh: float, config_label: str) -> tuple[float, float]:
+    """(the height one repetition gains [m], its potential energy against the repetition's battery
+    energy [-]). The repetitions are one road: a route that does not return to its start height
+    stacks its height change with every repetition (a descent of 47 m driven 242 times is 11 km
+    of free descent). Refused beyond MAX_HEIGHT_ENERGY_SHARE: the range would be the height's,
+    not the vehicle's."""
+    height_m = float(unit.profile_m()[-1])
+    share = abs(float(vehicle.body.mass_kg[0]) * units.GRAVITY_MPS2 * height_m) / units.J_PER_KWH / per_unit_kwh
+    if share > MAX_HEIGHT_ENERGY_SHARE:
+        raise CycleError(
+            f"{config_label}: {unit.name} ends {abs(height_m):.1f} m {'above' if height_m > 0 else 'below'} where it "
+            f"starts: repeated for a range test, the repetitions would stack that height, m g h = "
+            f"{100 * share:.1f} % of a repetition's battery energy each (at most {100 * MAX_HEIGHT_ENERGY_SHARE:g} % "
+            "is accepted); give a route that returns to its start height (its way back: --cycle out.csv,back.csv)"
+        )
+    return height_m, share
 
 
 def _check_repeatable(cycle: DriveCycle) -> None:
