@@ -120,8 +120,9 @@ StudyExecutorOption = Annotated[
 SchedulerOption = Annotated[
     str | None,
     typer.Option(
-        "--scheduler", metavar="ADDRESS", help="With --executor dask: the scheduler (tcp://host:8786); "
-        "default: a LocalCluster on this machine."
+        "--scheduler",
+        metavar="ADDRESS",
+        help="With --executor dask: the scheduler (tcp://host:8786); default: a LocalCluster on this machine.",
     ),
 ]
 WorkersOption = Annotated[
@@ -488,13 +489,21 @@ def sweep(
     workers: WorkersOption = None,
     chunk: Annotated[
         int | None,
-        typer.Option("--chunk", min=1, metavar="N", help="Variants a part (a task on a cluster); default: "
-                     "what bounds a part's memory (docs/cluster.md)."),
+        typer.Option(
+            "--chunk",
+            min=1,
+            metavar="N",
+            help="Variants a part (a task on a cluster); default: what bounds a part's memory (docs/cluster.md).",
+        ),
     ] = None,
     table_format: Annotated[
         TableFormat,
-        typer.Option("--format", metavar="auto|csv|parquet", help="The table: sweep.csv, or sweep.parquet "
-                     f"(pip install -e '.[parquet]'); auto: csv below {PARQUET_FROM_VARIANTS:,} variants."),
+        typer.Option(
+            "--format",
+            metavar="auto|csv|parquet",
+            help="The table: sweep.csv, or sweep.parquet "
+            f"(pip install -e '.[parquet]'); auto: csv below {PARQUET_FROM_VARIANTS:,} variants.",
+        ),
     ] = TableFormat.auto,
 ) -> None:
     """Run many variants of one vehicle (summaries only, spread over the cores, or over a Dask

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import yaml
 
 from evcli.control.lqr import lqr_gain, speed_loop_gains
 from evcli.engine.assembly import assemble
@@ -34,11 +35,37 @@ def test_the_papers_lqr_gain():
 
 def test_the_speed_loop_gains_by_closed_form():
     """For x = (integral of e, e), x' = (e, -b u): k_i = sqrt(q_i / r), k_p = sqrt(q_e / r + 2 k_i / b)
-    (the double integrator's Riccati solution with the input scaled by b)."""
+    (the double integrator's Riccati solution with the input scaled by b), which the drive takes,
+    is what the Riccati solver of the Hamiltonian's eigenvectors gives for the same system."""
     b = np.array([2.0, 3.355, 5.0])
     kp, ki = speed_loop_gains(b, 0.25, 0.04, 2.0)
     np.testing.assert_allclose(ki, np.sqrt(0.04 / 2.0), rtol=1e-10)
     np.testing.assert_allclose(kp, np.sqrt(0.25 / 2.0 + 2.0 * np.sqrt(0.04 / 2.0) / b), rtol=1e-10)
+    for authority, p, i in zip(b, kp, ki, strict=True):
+        a = np.array([[0.0, 1.0], [0.0, 0.0]])
+        k = lqr_gain(a, np.array([[0.0], [-authority]]), np.diag([0.04, 0.25]), np.array([[2.0]]))
+        np.testing.assert_allclose([-k[0, 1], -k[0, 0]], [p, i], rtol=1e-9)
+
+
+@pytest.mark.parametrize(
+    "weights",
+    [
+        {"error_weight_per_mps2": 1e6, "integral_weight_per_m2": 1e6, "pedal_weight_per_frac2": 1e-300},
+        {"error_weight_per_mps2": 1.0, "integral_weight_per_m2": 1.0, "pedal_weight_per_frac2": 5e-324},
+    ],
+)
+def test_an_lqr_whose_gains_are_beyond_any_step_is_refused_in_one_line(tmp_path, weights):
+    """Weights within bounds whose gains no step can hold (main: "Singular matrix", exit 3, or
+    NumPy's warnings then exit 3): refused as an unstable loop, naming its gains, not a PID's
+    field the LQR has not got."""
+    data = yaml.safe_load(FOCUS_YAML.read_text())
+    data["driver"] = {"kind": "lqr", **weights, "feedforward": True}
+    (tmp_path / "car.yaml").write_text(yaml.safe_dump(data))
+    result = invoke("run", tmp_path / "car.yaml", "--cycle", "ece15", "-o", tmp_path / "out")
+    assert result.exit_code == 2, result.output
+    errors = [line for line in result.stderr.splitlines() if not line.startswith("evsim: note:")]
+    assert len(errors) == 1 and "unstable" in errors[0] and "kd_s_per_m" not in errors[0]
+    assert "an LQR's error weights" in result.stderr and not (tmp_path / "out").exists()
 
 
 def test_the_lqr_drives_the_focus(focus):

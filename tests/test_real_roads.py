@@ -196,7 +196,8 @@ def test_a_range_over_a_route_that_ends_below_its_start_is_refused(tmp_path, foc
     with pytest.raises(CycleError, match=r"ends 47\.0 m below where it starts.*returns to its start height"):
         range_test(focus, "focus", [load_cycle_csv(tmp_path / "down.csv")], methods=("backward",))
     result = invoke("range", "focus", "--cycle", tmp_path / "down.csv", "-o", tmp_path / "r")
-    assert result.exit_code == 2 and result.stderr.count("\n") == 1 and not (tmp_path / "r").exists()
+    errors = [line for line in result.stderr.splitlines() if not line.startswith("evsim: note:")]
+    assert result.exit_code == 2 and len(errors) == 1 and not (tmp_path / "r").exists()
     up = "\n".join(f"{t:g},{v:g},{h:.4f}" for t, v, h in zip(time_s, speed_mps, down[::-1], strict=True))
     (tmp_path / "up.csv").write_text("time_s,speed_mps,elevation_m\n" + up + "\n")
     round_trip = [load_cycle_csv(tmp_path / "down.csv"), load_cycle_csv(tmp_path / "up.csv")]

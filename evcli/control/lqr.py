@@ -37,15 +37,15 @@ def speed_loop_gains(authority_mps2, error_weight_per_mps2, integral_weight_per_
     ``b`` [m/s^2] a unit (the road load's slope with speed, a few hundredths per second, is left
     out: it is small against the loop's bandwidth), Q = diag(integral weight, error weight), R =
     the pedal weight. The law u = -K x is then u = k_p e + k_i integral(e): a PI controller whose
-    gains the Riccati equation chooses."""
-    b = np.asarray(authority_mps2, dtype=float)
-    shape = b.shape
-    q_i, q_e, r = (np.broadcast_to(np.asarray(x, dtype=float), shape) for x in
-                   (integral_weight_per_m2, error_weight_per_mps2, pedal_weight_per_frac2))  # fmt: skip
-    a = np.broadcast_to(np.array([[0.0, 1.0], [0.0, 0.0]]), (*shape, 2, 2))
-    b_matrix = np.zeros((*shape, 2, 1))
-    b_matrix[..., 1, 0] = -b
-    q = np.zeros((*shape, 2, 2))
-    q[..., 0, 0], q[..., 1, 1] = q_i, q_e
-    k = lqr_gain(a, b_matrix, q, r[..., None, None])
-    return -k[..., 0, 1], -k[..., 0, 0]
+    gains the Riccati equation chooses. For this double integrator the Riccati solution has a
+    closed form, k_i = sqrt(q_i / r), k_p = sqrt(q_e / r + 2 k_i / b) (the double integrator's
+    gains with the input scaled by b; :func:`lqr_gain` gives the same, tests/test_lqr_driver.py),
+    which holds for any weights in bounds: an eigenvector solver's matrices turn singular at
+    weights a float can still hold. Gains beyond a float come out infinite, and the step check
+    refuses them."""
+    b, q_e, q_i, r = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in (authority_mps2, error_weight_per_mps2,
+                                         integral_weight_per_m2, pedal_weight_per_frac2)))  # fmt: skip
+    with np.errstate(over="ignore", divide="ignore", invalid="ignore"):
+        ki = np.sqrt(q_i / r)
+        kp = np.sqrt(q_e / r + 2.0 * ki / b)
+    return kp, ki

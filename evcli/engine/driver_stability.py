@@ -47,14 +47,17 @@ def spectral_radius(driver, authority_mps2: np.ndarray, time_step_s: np.ndarray)
         *(np.asarray(x, dtype=float) for x in (time_step_s, authority_mps2, *driver[:3]))
     )
     step = np.zeros((*dt.shape, 3, 3))
-    step[..., 0, 0] = 1.0 - dt * b * (kp + ki * dt + kd / dt)
-    step[..., 0, 1] = -dt * b * ki
-    step[..., 0, 2] = b * kd
+    with np.errstate(over="ignore", invalid="ignore"):  # gains beyond a float: see `beyond`
+        step[..., 0, 0] = 1.0 - dt * b * (kp + ki * dt + kd / dt)
+        step[..., 0, 1] = -dt * b * ki
+        step[..., 0, 2] = b * kd
     feeds_back = ki != 0.0  # an integral that does not feed back (k_i = 0) is no state of the loop
     step[..., 1, 0] = np.where(feeds_back, dt, 0.0)
     step[..., 1, 1] = np.where(feeds_back, 1.0, 0.0)
     step[..., 2, 0] = 1.0
-    return np.abs(np.linalg.eigvals(step)).max(axis=-1)
+    beyond = ~np.isfinite(step).all(axis=(-2, -1))  # gains beyond a float: no loop to speak of
+    step[beyond] = 0.0
+    return np.where(beyond, np.inf, np.abs(np.linalg.eigvals(step)).max(axis=-1))
 
 
 MARGINAL = 1e-9  # an eigenvalue of magnitude 1 (a loop with no gain: it never moves) does not grow
@@ -90,6 +93,7 @@ def unstable_step_problems(vehicle: Vehicle, driver, time_step_s: np.ndarray) ->
     if stable.all():
         return [None] * len(stable)
     limit_s = largest_stable_step_s(vehicle, driver)
+    gains = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in driver[:3]), time_step_s)[:3]
     return [
         None
         if ok
@@ -98,7 +102,8 @@ def unstable_step_problems(vehicle: Vehicle, driver, time_step_s: np.ndarray) ->
             f"stable on this vehicle ({limit:.3g} s); give a step below it, or lower the driver's gains"
             if limit > 0
             else "driver: the driver's closed loop is unstable on this vehicle at every step down to "
-            f"{SMALLEST_STEP_S * 1000:g} ms (kd_s_per_m too large for its pedal authority)"
+            f"{SMALLEST_STEP_S * 1000:g} ms: its gains (k_p {kp:.3g}, k_i {ki:.3g}, k_d {kd:.3g}) are too large for "
+            "its pedal authority; lower them (a PID's gains, or an LQR's error weights against its pedal weight)"
         )
-        for ok, dt, limit in zip(stable, time_step_s, limit_s, strict=True)
+        for ok, dt, limit, kp, ki, kd in zip(stable, time_step_s, limit_s, *gains, strict=True)
     ]

@@ -31,6 +31,7 @@ from evcli.physics import battery
 PARALLEL_FROM_VEHICLES = 64  # fewer vehicles run in one thread (a thread's start is not worth it)
 BLOCK = 32  # vehicles driven side by side, a SIMD lane each (four to an AVX2 instruction; 16: 8 % slower forward)
 
+
 @functools.cache
 def kernel_for(forward: bool, keep: bool, feedforward: bool, grade: bool):
     """The drive of blocks of vehicles with one method's step rule (``forward``), keeping traces

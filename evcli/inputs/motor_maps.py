@@ -15,6 +15,7 @@ torque envelope, ``max_torque_nm``, stays in the config, a value per speed of th
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 from typing import Any
 
@@ -77,14 +78,27 @@ def _grid(path: Path, grid: dict, speeds_rpm: np.ndarray, torques_nm: np.ndarray
     return rows
 
 
+_COLUMN_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_ ]{0,39}")
+
+
+def _got(rows) -> str:
+    """What a map file's first row holds, for the refusal: shown only if it reads as column names
+    (the path is the config's to choose, and may name any file: its content is not echoed)."""
+    if not rows:
+        return "an empty file"
+    cells = rows[0][1]
+    if len(cells) <= 6 and all(_COLUMN_NAME.fullmatch(cell) for cell in cells):
+        return ",".join(cells)
+    return f"a first row of {len(cells)} cell(s) that are not column names"
+
+
 def _read_points(path: Path, value_column: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The file's points: speeds [rpm], signed torques [N m] and values; errors name file and row."""
     text = read_text(path, MAX_MAP_BYTES, "motor map CSV", ConfigError, encoding="utf-8-sig")
     rows = [(line, [cell.strip() for cell in row]) for line, row in csv_rows(path, text, ConfigError)]
     header = ["speed_rpm", "torque_nm", value_column]
     if not rows or rows[0][1] != header:
-        got = ",".join(rows[0][1]) if rows else "an empty file"
-        raise ConfigError(f"{path}: expected the header {','.join(header)} (got {got})")
+        raise ConfigError(f"{path}: expected the header {','.join(header)} of a motor map CSV (got {_got(rows)})")
     body = rows[1:]
     if len(body) < 4:
         raise ConfigError(f"{path}: {len(body)} points; a map needs at least 2 speeds x 2 torques")

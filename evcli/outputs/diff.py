@@ -10,6 +10,7 @@ beyond tolerance too.
 from __future__ import annotations
 
 import difflib
+import io
 import json
 import math
 from dataclasses import dataclass, field
@@ -17,9 +18,11 @@ from pathlib import Path
 
 from tabulate import tabulate
 
-from evcli.errors import DiffInputError
-from evcli.inputs.resources import printable
-from evcli.outputs.folders import BATCH_SCHEMA, RUN_SCHEMA, SWEEP_SCHEMA
+from evcli.errors import DiffInputError, OutputError
+from evcli.inputs.resources import printable, read_input
+from evcli.outputs.folders import BATCH_SCHEMA, RUN_SCHEMA, SWEEP_SCHEMA, read_result_file
+
+MAX_SWEEP_TABLE_BYTES = 2**31  # a sweep.csv of ten million variants
 
 
 @dataclass(frozen=True)
@@ -84,10 +87,26 @@ class DiffResult:
         return bool(self.beyond or self.only_a or self.only_b)
 
 
+def _finite_number(text: str) -> float:
+    """A JSON number of a summary as a float; evsim writes no number a float cannot hold (and
+    null, never NaN or Infinity, for a figure that is undefined)."""
+    value = float(text)
+    if not math.isfinite(value):
+        raise ValueError(f"the number {text[:20]}{'...' if len(text) > 20 else ''} is beyond a float")
+    return value
+
+
+def _no_constant(name: str):
+    raise ValueError(f"{name} is not a number evsim writes (an undefined figure is null)")
+
+
 def _read_json(path: Path) -> dict:
     try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError) as exc:
+        text = read_result_file(path)
+        data = json.loads(text, parse_int=_finite_number, parse_float=_finite_number, parse_constant=_no_constant)
+    except OutputError as exc:
+        raise DiffInputError(str(exc)) from None
+    except UnicodeDecodeError as exc:
         raise DiffInputError(f"{path}: cannot read ({exc})") from None
     except ValueError as exc:
         raise DiffInputError(f"{path}: not valid JSON ({exc})") from None
@@ -107,10 +126,10 @@ def _load_sweep(folder: Path) -> ResultSet:
     if meta.get("schema") != SWEEP_SCHEMA:
         raise DiffInputError(f"{folder / 'sweep.json'}: not an evsim sweep (no schema {SWEEP_SCHEMA})")
     try:
-        with open(folder / "sweep.csv", encoding="utf-8", newline="") as file:
-            rows = list(csv.DictReader(file))
-    except OSError as exc:
-        raise DiffInputError(f"{folder / 'sweep.csv'}: cannot read ({exc.strerror or exc})") from None
+        rows = list(csv.DictReader(io.StringIO(read_input(folder / "sweep.csv", MAX_SWEEP_TABLE_BYTES, "sweep table",
+                                                          DiffInputError).decode("utf-8"))))  # fmt: skip
+    except (UnicodeDecodeError, csv.Error) as exc:
+        raise DiffInputError(f"{folder / 'sweep.csv'}: cannot read ({exc})") from None
     varied = list(meta.get("vary", {}))
     runs = {}
     for row in rows:

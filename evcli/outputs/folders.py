@@ -25,6 +25,7 @@ from pathlib import Path
 
 from evcli import interrupts
 from evcli.errors import OutputError
+from evcli.inputs.resources import read_input
 
 RUN_SCHEMA = "evsim.run/1"
 BATCH_SCHEMA = "evsim.batch/1"
@@ -43,14 +44,25 @@ _MARKERS = {
 MANIFEST = ".evsim-files"  # every file evsim wrote into a result folder, one relative path a line
 
 
+MAX_RESULT_FILE_BYTES = 64 * 2**20  # a result's own JSON or manifest: a batch of thousands of runs is a few MB
+
+
+def read_result_file(path: Path) -> str:
+    """The text of a file in a folder evsim may have written (a result's JSON, its manifest, a
+    leftover's marker), through the one guarded reader (``resources.read_input``): a regular file
+    only (a pipe, a device or a socket is refused without blocking), at most
+    MAX_RESULT_FILE_BYTES; anything else is an OutputError."""
+    return read_input(path, MAX_RESULT_FILE_BYTES, "result", OutputError).decode("utf-8")
+
+
 def is_evsim_folder(path: Path) -> bool:
     """True if ``path`` holds a run, batch or sweep written by evsim (its summary file and its
     manifest)."""
     for name, schema in _MARKERS.items():
         try:
-            if json.loads((path / name).read_text()).get("schema") == schema:
+            if json.loads(read_result_file(path / name)).get("schema") == schema:
                 return (path / MANIFEST).is_file()
-        except (OSError, ValueError, AttributeError):
+        except (OutputError, ValueError, AttributeError, RecursionError):
             continue
     return False
 
@@ -62,8 +74,8 @@ def _files_below(folder: Path) -> set[str]:
 def foreign_files(path: Path) -> list[str]:
     """The files in an evsim result folder that evsim did not write (not in its manifest)."""
     try:
-        written = set((path / MANIFEST).read_text(encoding="utf-8").splitlines())
-    except (OSError, UnicodeDecodeError):
+        written = set(read_result_file(path / MANIFEST).splitlines())
+    except (OutputError, UnicodeDecodeError):
         return sorted(_files_below(path))
     return sorted(_files_below(path) - written - {MANIFEST})
 
@@ -160,14 +172,42 @@ def check_writable(target: Path) -> None:
         raise OutputError(f"{target}: cannot write output ({exc.strerror or exc})") from None
 
 
-# --- the hidden folders beside a target: named by their kind and the pid of the process that made them
+# --- the hidden folders beside a target: named by their kind and the pid of the process that made
+# them, in a form no user would choose, and marked inside as evsim's (a name alone proves nothing)
 
 
 def _hidden_prefix(target: Path, kind: str) -> str:
-    return f".{target.name}.{kind}-{os.getpid()}-"
+    return f".{target.name}.evsim-{kind}-{os.getpid()}-"
 
 
-_HIDDEN = re.compile(r"\.(?P<name>.+)\.(?:tmp|old|probe)-(?P<pid>\d+)-[^/]+")
+_HIDDEN = re.compile(r"\.(?P<name>.+)\.evsim-(?P<kind>tmp|old|probe)-(?P<pid>\d+)-[^/]+")
+LEFTOVER_MARKER = ".evsim-working-folder"  # written first into every hidden folder evsim makes
+
+
+def _marker_text(name: str, kind: str, pid: int) -> str:
+    return f"evsim {kind} folder of process {pid} for {name}\n"
+
+
+def _hidden_folder(target: Path, kind: str) -> Path:
+    """A new hidden folder beside ``target``, marked as evsim's before anything goes into it."""
+    folder = Path(tempfile.mkdtemp(prefix=_hidden_prefix(target, kind), dir=target.parent))
+    (folder / LEFTOVER_MARKER).write_text(_marker_text(target.name, kind, os.getpid()), encoding="utf-8")
+    return folder
+
+
+def _is_leftover(entry: Path, target: Path) -> bool:
+    """Whether ``entry`` is a hidden folder an evsim made for ``target`` and left (its process is
+    gone: a live one may be writing there now): its name and its marker both say so."""
+    match = _HIDDEN.fullmatch(entry.name)
+    if not match or match["name"] != target.name or entry.is_symlink() or not entry.is_dir():
+        return False
+    try:
+        marked = read_result_file(entry / LEFTOVER_MARKER) == _marker_text(
+            target.name, match["kind"], int(match["pid"])
+        )
+    except (OutputError, UnicodeDecodeError):
+        return False
+    return marked and not _alive(int(match["pid"]))
 
 
 def _alive(pid: int) -> bool:
@@ -189,8 +229,7 @@ def remove_leftovers(target: Path) -> list[Path]:
     except OSError:
         return removed
     for entry in entries:
-        match = _HIDDEN.fullmatch(entry.name)
-        if match and match["name"] == target.name and entry.is_dir() and not _alive(int(match["pid"])):
+        if _is_leftover(entry, target):
             shutil.rmtree(entry, ignore_errors=True)
             removed.append(entry)
     return removed
@@ -242,7 +281,7 @@ def _check_replaceable(target: Path, force: bool) -> None:
 
 def _move_into_place(staging: Path, target: Path, replacing: bool) -> None:
     """Rename ``staging`` to ``target`` (the earlier ``target`` first set aside, then removed)."""
-    old = Path(tempfile.mkdtemp(prefix=_hidden_prefix(target, "old"), dir=target.parent)) if replacing else None
+    old = _hidden_folder(target, "old") if replacing else None
     try:
         with interrupts.held():  # never half of the two renames
             if old is not None:
@@ -275,13 +314,14 @@ def staged_folder(target: Path, force: bool = False) -> Iterator[tuple[Path, Out
     try:
         target.parent.mkdir(parents=True, exist_ok=True)
         outcome.leftovers = remove_leftovers(target)
-        staging = Path(tempfile.mkdtemp(prefix=_hidden_prefix(target, "tmp"), dir=target.parent))
+        staging = _hidden_folder(target, "tmp")
         staging.chmod(0o777 & ~_umask())  # mkdtemp makes it private; a result folder is not
     except OSError as exc:
         _remove_if_empty(made)
         raise OutputError(f"{target}: cannot write output ({exc.strerror or exc})") from None
     try:
         yield staging, outcome
+        (staging / LEFTOVER_MARKER).unlink()  # a result folder, no longer a working one
         (staging / MANIFEST).write_text("".join(f"{name}\n" for name in sorted(_files_below(staging))))
         _move_into_place(staging, target, outcome.replaced)
     except BaseException as exc:

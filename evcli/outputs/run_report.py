@@ -5,6 +5,7 @@ from __future__ import annotations
 import io
 import json
 import math
+import re
 from functools import partial
 
 import numpy as np
@@ -97,20 +98,36 @@ def fmt_figure(value: float, decimals: int) -> str:
     return f"{value:.{decimals}f}"
 
 
+def fmt_scientific(value: float) -> str:
+    """A small figure such as a residual in scientific notation; n/a where it is not defined."""
+    return f"{value:.2e}" if value is not None and math.isfinite(value) else "n/a"
+
+
 def json_number(value: float):
     return float(value) if math.isfinite(value) else None
 
 
 CSV_ROWS_PER_BLOCK = 50_000  # a long trace is formatted block by block: memory stays bounded
+_UNDEFINED_CELL = re.compile(r"(?<=^)[-+]?(?:nan|inf)(?=,|$)|(?<=,)[-+]?(?:nan|inf)(?=,|$)", re.MULTILINE)
+
+
+def csv_numbers(numbers: np.ndarray, fmt) -> str:
+    """Rows of numbers as CSV lines (``fmt`` as numpy's savetxt takes it), a value that is not
+    finite (undefined, or beyond a float) as a blank cell: evsim never writes NaN or inf."""
+    body = io.StringIO()
+    np.savetxt(body, numbers, fmt=fmt, delimiter=",")
+    text = body.getvalue()
+    return text if np.all(np.isfinite(numbers)) else _UNDEFINED_CELL.sub("", text)
 
 
 def write_trace_csv(columns: dict[str, np.ndarray], file) -> None:
-    """One vehicle's trace as CSV into an open text file: the TRACE_COLUMNS header, one row per step."""
+    """One vehicle's trace as CSV into an open text file: the TRACE_COLUMNS header, one row per
+    step (a value that came out infinite or undefined, in a run that is then invalid, blank)."""
     file.write(",".join(TRACE_COLUMNS) + "\n")
     rows = len(columns["time_s"])
     for first in range(0, rows, CSV_ROWS_PER_BLOCK):
         block = np.column_stack([columns[name][first : first + CSV_ROWS_PER_BLOCK] for name in TRACE_COLUMNS])
-        np.savetxt(file, block, fmt="%.7g", delimiter=",")
+        file.write(csv_numbers(block, "%.7g"))
 
 
 def trace_csv(columns: dict[str, np.ndarray]) -> str:
@@ -464,11 +481,11 @@ def _ledger_section(outcome: RunOutcome, methods: list[str]) -> list[str]:
             *(fmt_figure(outcome.summary(m)["net_battery_energy_kwh"], 6) for m in methods),
         ]
     )
-    rows.append(["Residual [kWh]", *(f"{outcome.summary(m)['ledger_residual_kwh']:.2e}" for m in methods)])
+    rows.append(["Residual [kWh]", *(fmt_scientific(outcome.summary(m)["ledger_residual_kwh"]) for m in methods)])
     rows.append(
         [
             "Residual [% of battery energy out + in]",
-            *(f"{outcome.summary(m)['ledger_residual_pct']:.2e}" for m in methods),
+            *(fmt_scientific(outcome.summary(m)["ledger_residual_pct"]) for m in methods),
         ]
     )
     mech = []

@@ -24,7 +24,7 @@ from evcli.engine.validity import REASONS, invalid_because
 from evcli.errors import SweepError
 from evcli.inputs.resources import printable
 from evcli.outputs.folders import SWEEP_SCHEMA, write_files
-from evcli.outputs.run_report import trace_csv
+from evcli.outputs.run_report import csv_numbers, trace_csv
 from evcli.studies.sweep import J2951_COLUMNS, KEY_METRICS, SweepPart, SweepPlan, SweepVariants
 
 
@@ -260,10 +260,7 @@ def _csv_numbers(numbers: np.ndarray, integer_columns: int = 0) -> str:
     """Rows of numbers as CSV lines: the first ``integer_columns`` as integers, the rest to 10
     significant digits (rounding below 5e-11 relative; a sweep of 100,000 variants writes 5
     million numbers, and each digit costs formatting time), NaN (undefined) as a blank cell."""
-    body = io.StringIO()
-    fmt = ["%d"] * integer_columns + ["%.10g"] * (numbers.shape[1] - integer_columns)
-    np.savetxt(body, numbers, fmt=fmt, delimiter=",")
-    return body.getvalue().replace("nan", "")  # %g writes no other text with "nan" in it
+    return csv_numbers(numbers, ["%d"] * integer_columns + ["%.10g"] * (numbers.shape[1] - integer_columns))
 
 
 def _csv_cell(text: str) -> str:

@@ -22,6 +22,7 @@ Both engines give each figure; a figure from a run that is not a valid cycle res
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from evcli import units
@@ -38,8 +39,9 @@ LABEL_CYCLES = {"city": "udds", "highway": "hwfet", "wltp": "wltc_class3b"}
 
 
 def mpge(wh_per_mi: float) -> float:
-    """Miles per gallon equivalent of a consumption  [mi / 33.705 kWh]."""
-    return KWH_PER_GALLON_EQUIVALENT * units.W_PER_KW / wh_per_mi
+    """Miles per gallon equivalent of a consumption  [mi / 33.705 kWh]; undefined (NaN) for a
+    consumption that is not positive."""
+    return KWH_PER_GALLON_EQUIVALENT * units.W_PER_KW / wh_per_mi if wh_per_mi > 0 else math.nan
 
 
 def combined(city: float, highway: float) -> float:
@@ -48,7 +50,10 @@ def combined(city: float, highway: float) -> float:
 
 
 def combined_harmonic(city: float, highway: float) -> float:
-    """The 55/45 combination of a fuel economy or a range (harmonic)."""
+    """The 55/45 combination of a fuel economy or a range (harmonic): 0 if either is 0 (its
+    limit: a car that goes nowhere on one cycle goes nowhere combined)."""
+    if city == 0.0 or highway == 0.0:
+        return 0.0
     return 1.0 / (CITY_SHARE / city + (1.0 - CITY_SHARE) / highway)
 
 
