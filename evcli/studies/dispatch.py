@@ -21,13 +21,50 @@ from contextlib import contextmanager
 
 from evcli.errors import ClusterError
 
-CONNECT_TIMEOUT_S = 10.0  # how long to wait for a scheduler given by its address
+CONNECT_TIMEOUT_S = 10.0  # how long to wait for a scheduler given by its address, handshake included
 WORKERS_TIMEOUT_S = 120.0  # how long to wait for a cluster's first worker (a queued job may take a while)
 RETRIES = 2  # runs more of a task that raised on a worker (a worker that died is the scheduler's)
 AHEAD_PER_THREAD = 2  # tasks in flight per worker thread, beyond the one whose result is awaited
 DASK_INSTALL_HINT = "pip install -e '.[dask]' (dask.distributed)"
 # where a study runs: local (this process, the compiled kernels), dask, or an engine by its name
 STUDY_EXECUTORS = ("local", "dask", "compiled", "numpy")
+WORKERS_PER_CORE = 4  # a local cluster's worker is a process of ~300 MB: more than a few a core only contend
+
+
+def max_local_workers() -> int:
+    """The most workers a local cluster may start: WORKERS_PER_CORE a core of this machine."""
+    return WORKERS_PER_CORE * (os.cpu_count() or 1)
+
+
+def check_workers(workers) -> None:
+    """``workers`` (a local cluster's size, or None for one a core) is a whole number from 1 to
+    :func:`max_local_workers`; the command line and the Python API both ask this."""
+    if workers is None:
+        return
+    if isinstance(workers, bool) or not isinstance(workers, int) or not 1 <= workers <= max_local_workers():
+        raise ClusterError(
+            f"--workers {workers!r}: expected a whole number from 1 to {max_local_workers()} "
+            f"({WORKERS_PER_CORE} a core of this machine's {os.cpu_count() or 1})"
+        )
+
+
+def scheduler_address(address) -> str:
+    """A Dask scheduler's address as evsim connects to it: ``tcp://HOST:PORT`` (or ``HOST:PORT``).
+    Other protocols are refused before anything connects: tls:// needs certificates evsim does not
+    take, and ucx://, inproc:// and ws:// are not for a scheduler on another machine."""
+    from urllib.parse import urlsplit
+
+    text = address if isinstance(address, str) else ""
+    full = text if "://" in text else f"tcp://{text}"
+    try:
+        parts = urlsplit(full)
+        port = parts.port
+    except ValueError:
+        parts, port = None, None
+    if parts is None or parts.scheme != "tcp" or not parts.hostname or port is None or parts.path not in ("", "/"):
+        shown = repr(address) if not isinstance(address, str) or not address else address
+        raise ClusterError(f"--scheduler {shown}: expected a Dask scheduler's address, tcp://HOST:PORT")
+    return full.rstrip("/")
 
 
 @contextmanager
@@ -46,6 +83,9 @@ def dispatch_for(executor: str, scheduler: str | None = None, workers: int | Non
         return
     if scheduler is not None and workers is not None:
         raise ClusterError(f"--workers {workers}: sizes the local cluster; a --scheduler's cluster has its own")
+    check_workers(workers)
+    if scheduler is not None:
+        scheduler = scheduler_address(scheduler)
     with DaskCluster(scheduler, workers) as cluster:
         yield "compiled", cluster
 
@@ -76,6 +116,7 @@ class DaskCluster:
         self.workers = workers
         self._client = None
         self._cluster = None
+        self._quiet = contextlib.ExitStack()
 
     def __enter__(self) -> DaskCluster:
         try:
@@ -84,28 +125,10 @@ class DaskCluster:
             raise ClusterError(
                 f"--executor dask needs dask.distributed, which is not installed: {DASK_INSTALL_HINT}"
             ) from None
-        if self.scheduler is not None:
-            try:
-                self._client = distributed.Client(self.scheduler, timeout=CONNECT_TIMEOUT_S, set_as_default=False)
-            except (OSError, TimeoutError, ValueError) as exc:
-                raise ClusterError(
-                    f"--scheduler {self.scheduler}: no Dask scheduler answered within {CONNECT_TIMEOUT_S:g} s "
-                    f"({type(exc).__name__}: {_first_line(exc)})"
-                ) from None
-        else:
-            try:
-                self._cluster = distributed.LocalCluster(
-                    n_workers=self.workers or os.cpu_count() or 1,
-                    threads_per_worker=1,
-                    processes=True,
-                    dashboard_address=":0",
-                    silence_logs=logging.ERROR,
-                )
-                self._client = distributed.Client(self._cluster, set_as_default=False)
-            except Exception as exc:
-                self.close()
-                raise ClusterError(f"the local Dask cluster did not start ({_first_line(exc)})") from None
+        if os.environ.get("EVSIM_DEBUG") != "1":  # Dask's own logging (heartbeats, lost workers) only when asked
+            self._quiet.enter_context(_quiet_dask())
         try:
+            self._connect(distributed)
             self._check_workers()
             from evcli.studies.dask_worker import EvsimWorker
 
@@ -114,6 +137,30 @@ class DaskCluster:
             self.close()
             raise
         return self
+
+    def _connect(self, distributed) -> None:
+        """A client of the scheduler at the address given (probed first), or of a new local cluster."""
+        if self.scheduler is not None:
+            _probe(distributed, self.scheduler)
+            try:
+                self._client = distributed.Client(self.scheduler, timeout=CONNECT_TIMEOUT_S, set_as_default=False)
+            except Exception as exc:
+                raise ClusterError(
+                    f"--scheduler {self.scheduler}: no Dask scheduler answered within {CONNECT_TIMEOUT_S:g} s "
+                    f"({type(exc).__name__}: {_first_line(exc)})"
+                ) from None
+            return
+        try:
+            self._cluster = distributed.LocalCluster(
+                n_workers=self.workers or os.cpu_count() or 1,
+                threads_per_worker=1,
+                processes=True,
+                dashboard_address=":0",
+                silence_logs=logging.ERROR,
+            )
+            self._client = distributed.Client(self._cluster, set_as_default=False)
+        except Exception as exc:
+            raise ClusterError(f"the local Dask cluster did not start ({_first_line(exc)})") from None
 
     def __exit__(self, *exc_info) -> None:
         self.close()
@@ -129,6 +176,7 @@ class DaskCluster:
         with contextlib.suppress(Exception):
             if cluster is not None:
                 cluster.close(timeout=CONNECT_TIMEOUT_S)
+        self._quiet.close()
 
     @property
     def client(self):
@@ -182,6 +230,48 @@ class DaskCluster:
                 for future in futures.values():
                     future.cancel()
                 shared_future.release()
+
+
+def _probe(distributed, address: str) -> None:
+    """Connect to ``address`` and shake hands as a Dask client, all within CONNECT_TIMEOUT_S, then
+    let go: the client's own timeout bounds the TCP connect only, and whatever else answers there
+    (a web server waiting for a request line, a proxy's HTTP 400 read as a frame length) would
+    hang it or fail in its own ways. Every failure is one ClusterError."""
+    import asyncio
+
+    async def attempt() -> None:
+        client = distributed.Client(address, asynchronous=True, timeout=CONNECT_TIMEOUT_S, set_as_default=False)
+        try:
+            await asyncio.wait_for(client, CONNECT_TIMEOUT_S)
+        finally:
+            with contextlib.suppress(BaseException):
+                await asyncio.wait_for(client.close(), CONNECT_TIMEOUT_S)
+
+    try:
+        asyncio.run(attempt())
+    except (TimeoutError, OSError):
+        waited = f"no Dask scheduler answered within {CONNECT_TIMEOUT_S:g} s"
+        raise ClusterError(f"--scheduler {address}: {waited}") from None
+    except Exception as exc:  # something answered, not as a Dask scheduler (MemoryError: a frame length of text)
+        raise ClusterError(
+            f"--scheduler {address}: what answered there is not a Dask scheduler ({type(exc).__name__})"
+        ) from None
+
+
+@contextmanager
+def _quiet_dask():
+    """Dask's own loggers at ERROR and above only, while a connection is tried: its warnings of a
+    failed handshake are what the one line evsim prints says."""
+    names = ("distributed", "distributed.comm", "distributed.client", "distributed.core")
+    loggers = [logging.getLogger(name) for name in names]
+    levels = [logger.level for logger in loggers]
+    for logger in loggers:
+        logger.setLevel(logging.CRITICAL)
+    try:
+        yield
+    finally:
+        for logger, level in zip(loggers, levels, strict=True):
+            logger.setLevel(level)
 
 
 def evsim_source_hash() -> str:
