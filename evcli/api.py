@@ -20,9 +20,9 @@ from pathlib import Path
 import numpy as np
 
 from evcli.engine.simulation import DEFAULT_EXECUTOR, METHODS
-from evcli.errors import ConfigError, CycleError
-from evcli.inputs.cycles import DriveCycle, resolve_cycle
-from evcli.inputs.resources import config_path
+from evcli.errors import ConfigError, CycleError, OutputError, SweepError
+from evcli.inputs.cycles import DriveCycle, cycle_from_columns, resolve_cycle
+from evcli.inputs.resources import config_path, short_repr
 from evcli.inputs.spec import VehicleSpec
 from evcli.inputs.spec import load_spec as _load_spec_file
 from evcli.studies.run import RunOutcome, run_vehicles
@@ -46,19 +46,23 @@ def load_cycle(
     """A drive cycle: a bundled one by name (``udds``, ``wltp``, ...), a CSV by path, or arrays
     of time [s], speed [m/s] and, optionally, grade [rise/run]."""
     if name_or_path is not None:
+        if not isinstance(name_or_path, str | Path):
+            raise CycleError(f"load_cycle: {short_repr(name_or_path)}: expected a cycle's name or a CSV's path")
         return resolve_cycle(str(name_or_path))
     if time_s is None or speed_mps is None:
         raise CycleError("load_cycle: give a cycle name or path, or time_s and speed_mps")
-    time = np.asarray(time_s, dtype=float)
-    speed = np.asarray(speed_mps, dtype=float)
-    grade = np.zeros_like(time) if grade_frac is None else np.asarray(grade_frac, dtype=float)
-    if not (time.ndim == speed.ndim == grade.ndim == 1 and len(time) == len(speed) == len(grade) >= 2):
-        raise CycleError("load_cycle: time_s, speed_mps and grade_frac must be 1-D and of one length (>= 2)")
-    if not (np.all(np.isfinite(time)) and np.all(np.isfinite(speed)) and np.all(np.isfinite(grade))):
-        raise CycleError("load_cycle: every time, speed and grade must be a finite number")
-    if np.any(np.diff(time) <= 0) or np.any(speed < 0):
-        raise CycleError("load_cycle: time_s must increase and speed_mps must be >= 0")
-    return DriveCycle(name, time, speed, grade)
+    arrays = {"time_s": time_s, "speed_mps": speed_mps, "grade_frac": grade_frac if grade_frac is not None else 0.0}
+    columns = {}
+    for column, values in arrays.items():
+        try:
+            columns[column] = np.asarray(values, dtype=float)
+        except (TypeError, ValueError):
+            raise CycleError(f"load_cycle: {column}: expected numbers (got {short_repr(values)})") from None
+    columns["grade_frac"] = np.broadcast_to(columns["grade_frac"], columns["time_s"].shape).copy()
+    shapes = {c: v.shape for c, v in columns.items()}
+    if not (all(len(shape) == 1 for shape in shapes.values()) and len(set(shapes.values())) == 1):
+        raise CycleError(f"load_cycle: time_s, speed_mps and grade_frac must be 1-D and of one length (got {shapes})")
+    return cycle_from_columns(name, columns["time_s"], columns["speed_mps"], columns["grade_frac"])
 
 
 @dataclass
@@ -82,11 +86,17 @@ class Result:
 
     def summary(self, method: str) -> dict[str, float]:
         """Every summary figure of ``method``, the unit in each name."""
-        return self.outcome.summary(method)
+        return self.outcome.summary(self._simulated(method))
 
     def trace(self, method: str) -> dict[str, np.ndarray]:
         """The trace columns of ``method``, one value per grid row, the unit in each name."""
-        return self.outcome.trace(method)
+        return self.outcome.trace(self._simulated(method))
+
+    def _simulated(self, method) -> str:
+        if method not in self.outcome.results:
+            simulated = ", ".join(self.methods)
+            raise ConfigError(f"method {method!r}: not simulated in this result (simulated: {simulated})")
+        return method
 
     def to_pandas(self):
         """The summary as a DataFrame: one row per method, one column per figure."""
@@ -109,12 +119,13 @@ def simulate(
 ) -> Result | list[Result]:
     """Simulate one vehicle (a Result) or several together (a list, in order) over ``cycle``
     with ``method`` ('backward', 'forward' or 'both')."""
-    methods = METHODS if method == "both" else (method,)
-    if any(m not in METHODS for m in methods):
-        raise ConfigError(f"method: expected backward, forward or both (got {method!r})")
-    drive_cycle = cycle if isinstance(cycle, DriveCycle) else load_cycle(cycle)
-    many = not isinstance(specs, VehicleSpec)
-    spec_list = list(specs) if many else [specs]
+    methods = _methods(method)
+    drive_cycle = _cycle(cycle)
+    many = specs is None or not isinstance(specs, VehicleSpec | str | Path)
+    expected = "a vehicle spec, a config's name or path, or a list of them"
+    spec_list = [_spec(s) for s in (_sequence("specs", specs, expected) if many else [specs])]
+    if not spec_list:
+        raise ConfigError("specs: expected a vehicle spec, a config's name or path, or a list of them (got none)")
     labels = [spec.name for spec in spec_list]
     results = [Result(o) for o in run_vehicles(spec_list, labels, drive_cycle, methods, executor)]
     return results if many else results[0]
@@ -143,16 +154,20 @@ def sweep(
     ``workers`` processes) or "numpy"; ``chunk`` variants a part; ``table_format`` "auto",
     "csv" or "parquet"."""
     from evcli.outputs.folders import staged_folder
-    from evcli.outputs.sweep_report import table_format_for, write_sweep
+    from evcli.outputs.sweep_report import TABLE_FORMATS, table_format_for, write_sweep
     from evcli.studies.dispatch import dispatch_for
-    from evcli.studies.sweep import make_plan, sweep_parts, sweep_variants, variant_count
+    from evcli.studies.sweep import check_whole_number, make_plan, sweep_parts, sweep_variants, variant_count
 
-    methods = METHODS if method == "both" else (method,)
-    if any(m not in METHODS for m in methods):
-        raise ConfigError(f"method: expected backward, forward or both (got {method!r})")
-    vehicle = spec if isinstance(spec, VehicleSpec) else load_spec(spec)
+    methods = _methods(method)
+    vehicle = _spec(spec)
     label = spec.name if isinstance(spec, VehicleSpec) else str(spec)
-    plan = make_plan(label, vehicle, cycle, list(vary), methods, samples, seed)
+    if not isinstance(out, str | Path):
+        raise OutputError(f"out {out!r}: expected the sweep folder's path")
+    check_whole_number("samples", samples, 1)
+    check_whole_number("chunk", chunk, 1)
+    if table_format not in ("auto", *TABLE_FORMATS):
+        raise SweepError(f"table_format {table_format!r}: expected one of auto, {', '.join(TABLE_FORMATS)}")
+    plan = make_plan(label, vehicle, _cycle(cycle), [str(v) for v in _sequence("vary", vary)], methods, samples, seed)
     chosen = table_format_for(table_format, variant_count(plan))
     with (
         dispatch_for(executor, scheduler, workers) as (engine, dispatch),
@@ -170,14 +185,51 @@ def read_sweep(folder: str | Path):
     of each method, the unit in each name (the Parquet file needs pyarrow)."""
     import pandas as pd
 
+    if not isinstance(folder, str | Path):
+        raise SweepError(f"read_sweep: {folder!r}: expected the path of a folder written by evsim sweep")
     folder = Path(folder)
     if (folder / "sweep.parquet").is_file():
         try:
-            return pd.read_parquet(folder / "sweep.parquet").set_index("variant")
+            import pyarrow  # noqa: F401
         except ImportError:
             hint = "pip install -e '.[parquet]'"
             raise ConfigError(f"{folder}/sweep.parquet: reading it needs pyarrow: {hint}") from None
-    path = folder / "sweep.csv"
-    if not path.is_file():
+        path, read = folder / "sweep.parquet", pd.read_parquet
+    elif (folder / "sweep.csv").is_file():
+        path, read = folder / "sweep.csv", pd.read_csv
+    else:
         raise ConfigError(f"{folder}: no sweep.csv or sweep.parquet here (is it a folder written by evsim sweep?)")
-    return pd.read_csv(path, index_col="variant")
+    try:
+        return read(path).set_index("variant")
+    except Exception as exc:  # pandas's and pyarrow's errors of a table that is not evsim's, a line each
+        first = str(exc).strip().splitlines()[0][:200] if str(exc).strip() else type(exc).__name__
+        raise SweepError(f"{path}: not a sweep table evsim wrote ({type(exc).__name__}: {first})") from None
+
+
+def _methods(method) -> tuple[str, ...]:
+    if method != "both" and method not in METHODS:
+        raise ConfigError(f"method: expected backward, forward or both (got {method!r})")
+    return METHODS if method == "both" else (method,)
+
+
+def _spec(spec) -> VehicleSpec:
+    """A spec as given, or loaded from a config's name or path."""
+    if isinstance(spec, VehicleSpec):
+        return spec
+    if isinstance(spec, str | Path):
+        return load_spec(spec)
+    raise ConfigError(f"spec {short_repr(spec)}: expected a VehicleSpec (evcli.load_spec) or a config's name or path")
+
+
+def _cycle(cycle) -> DriveCycle:
+    if isinstance(cycle, DriveCycle):
+        return cycle
+    if isinstance(cycle, str | Path):
+        return load_cycle(cycle)
+    raise CycleError(f"cycle {short_repr(cycle)}: expected a DriveCycle (evcli.load_cycle) or a cycle's name or path")
+
+
+def _sequence(what: str, values, expected: str = "a list") -> list:
+    if isinstance(values, str | bytes) or not isinstance(values, Sequence):
+        raise ConfigError(f"{what} {short_repr(values)}: expected {expected}")
+    return list(values)

@@ -59,6 +59,7 @@ from evcli.studies.sweep import (
 )
 
 INTERNAL_ERROR = 3  # exit code of a bug in evsim: never 1, which CI reads as an invalid vehicle
+PRINT_FAILED = 4  # exit code when the results were written whole but printing about them failed
 
 app = typer.Typer(
     help="evsim: energy use of a battery-electric vehicle over a drive cycle, simulated backward "
@@ -476,7 +477,7 @@ def sweep(
         int | None,
         typer.Option("--samples", metavar="N", help="Draw this many Latin-hypercube variants inside the ranges."),
     ] = None,
-    seed: Annotated[int, typer.Option("--seed", metavar="S", help="Seed of --samples.")] = 0,
+    seed: Annotated[int | None, typer.Option("--seed", metavar="S", help="Seed of --samples (default 0).")] = None,
     out: Annotated[
         Path | None, typer.Option("--out", "-o", metavar="DIR", help="Default: outputs/<config>-<cycle>-sweep.")
     ] = None,
@@ -519,12 +520,19 @@ def sweep(
         config_path = resources.config_path(target)
         data = read_yaml(config_path)  # read once: a sweep file or a vehicle config
         if is_sweep(data):
+            given = {"--cycle": cycle, "--vary": vary, "--samples": samples, "--seed": seed}
+            clash = [option for option, value in given.items() if value]
+            if clash:
+                raise SweepError(
+                    f"{config_path}: a sweep file names its own cycle, variations and samples; {clash[0]} on the "
+                    "command line would be ignored: give the option with a vehicle config, or edit the sweep file"
+                )
             plan = plan_from_file(config_path, data, method.value)
         else:
             if cycle is None:
                 raise SweepError("--cycle is required (or give a sweep YAML file)")
             spec = spec_from_mapping(data, str(config_path))
-            plan = make_plan(target, spec, cycle, vary or [], methods, samples, seed)
+            plan = make_plan(target, spec, cycle, vary or [], methods, samples, 0 if seed is None else seed)
         target_out = out or Path("outputs") / f"{Path(plan.config_label).stem}-{plan.cycle.name}-sweep"
         _say_repairs(plan.cycle)
         if traces and not quiet:
@@ -551,11 +559,16 @@ def sweep(
         typer.echo(f"evsim: variant {index} is invalid and was not simulated: {reason}", err=True)
     if len(variants.problems) > 10:
         typer.echo(f"evsim: ... and {len(variants.problems) - 10} more invalid variants (see sweep.md)", err=True)
+    simulated = int(variants.valid.sum())
     if not quiet:
-        simulated = int(variants.valid.sum())
         typer.echo(
             f"{simulated} of {variants.count} variants simulated; wrote {target_out}/ (sweep.{chosen_format}, sweep.md)"
         )
+    if simulated == 0:  # every variant invalid: a sweep with no result is not a success
+        typer.echo(
+            f"evsim: none of the {variants.count} variants could be simulated (their reasons: sweep.md)", err=True
+        )
+        raise typer.Exit(1)
 
 
 class DiffFormat(StrEnum):
@@ -782,7 +795,13 @@ def run_cli(argv: list[str] | None = None) -> int:
     except OSError as exc:  # outside what a command reports itself: stdout, stderr
         _silence_stdout()
         name = exc.filename or "standard output"
-        typer.echo(f"evsim: error: cannot write to {name}: {exc.strerror or exc}", err=True)
+        written = committed_folders()[written_before:]
+        if written:  # the results are whole: only what was to be printed about them is lost
+            typer.echo(
+                f"evsim: error: wrote {written[-1]}, whole, but cannot write to {name}: {exc.strerror or exc}", err=True
+            )
+            return PRINT_FAILED
+        typer.echo(f"evsim: error: cannot write to {name}: {exc.strerror or exc}; nothing was written", err=True)
         return 2
     except Exception as exc:
         return _internal_error(exc)

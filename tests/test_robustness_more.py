@@ -52,10 +52,12 @@ def test_a_config_file_name_that_is_not_utf8_is_shown_escaped(tmp_path):
 
 
 def test_a_sweep_whose_every_variant_is_invalid_says_so(tmp_path):
+    """Its folder is written (the reasons are in sweep.md), and it exits 1: a sweep with no
+    result is not a success (it exited 0 before)."""
     out = tmp_path / "sweep"
     result = invoke(*focus_sweep("battery.soc_min_pct=90,91"), "--out", out)
-    assert result.exit_code == 0, result.output
-    assert "0 of 2 variants simulated" in result.output
+    assert result.exit_code == 1, result.output
+    assert "0 of 2 variants simulated" in result.output and "none of the 2 variants could be simulated" in result.stderr
     assert "No backward variant was simulated" in (out / "sweep.md").read_text()
 
 

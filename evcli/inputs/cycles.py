@@ -286,6 +286,26 @@ def parse_cycle_text(path: Path, text: str, name: str | None = None, hint: bool 
         for column, j in index.items():
             data[column][i] = csv_number(path, line, column, row[j], CycleError)
     lines = np.array([line for line, _ in body])
+    return _checked_cycle(path, name or path.stem, data, lines, speed_column, hint)
+
+
+def cycle_from_columns(name: str, time_s: np.ndarray, speed_mps: np.ndarray, grade_frac: np.ndarray) -> DriveCycle:
+    """A cycle of arrays (the Python API's), held to the rules of a cycle CSV (a row is an
+    index of the arrays): the same bounds, the same one-line errors."""
+    data = {"time_s": time_s, "speed_mps": speed_mps, "grade_pct": grade_frac * units.PCT_PER_FRAC}
+    for column, values in data.items():
+        if not np.all(np.isfinite(values)):
+            i = int(np.argmax(~np.isfinite(values)))
+            raise CycleError(f"{name}: row {i}: {column}: expected a finite number (got {values[i]:g})")
+    if len(time_s) < 2:
+        raise CycleError(f"{name}: {len(time_s)} sample(s); a cycle needs at least two")
+    return _checked_cycle(Path(name), name, data, np.arange(len(time_s)), "speed_mps", hint=False)
+
+
+def _checked_cycle(path: Path, name: str, data: dict, lines: np.ndarray, speed_column: str, hint: bool) -> DriveCycle:
+    """A cycle of its columns (``data``, as read: the speed in ``speed_column``'s unit, the
+    grade in percent) checked: duplicates dropped, times increasing, every value in bounds, a
+    height a road's; ``lines`` name each sample's row in the errors and notes."""
     notes: list[str] = []
     data, lines = _drop_duplicates(path, data, lines, notes)
     time_s, speed_raw = data["time_s"], data[speed_column]
@@ -319,7 +339,7 @@ def parse_cycle_text(path: Path, text: str, name: str | None = None, hint: bool 
     else:
         grade_frac = units.pct_to_frac(data.get("grade_pct", np.zeros_like(time_s)))
     return DriveCycle(
-        name or path.stem,
+        name,
         time_s,
         speed_mps,
         grade_frac,

@@ -31,12 +31,13 @@ def read_input(path: Path, limit_bytes: int, kind: str, error: type[EvsimError])
         raise error(f"{path}: is a folder, expected a {kind} file") from None
     except OSError as exc:
         raise error(f"{path}: cannot read ({exc.strerror or exc})") from None
-    with os.fdopen(descriptor, "rb") as file:
-        mode = os.fstat(file.fileno()).st_mode
+    mode = os.fstat(descriptor).st_mode  # before a file object: Python refuses a folder's with its descriptor's number
+    if not stat.S_ISREG(mode):
+        os.close(descriptor)
         if stat.S_ISDIR(mode):
             raise error(f"{path}: is a folder, expected a {kind} file")
-        if not stat.S_ISREG(mode):
-            raise error(f"{path}: is not a regular file (a device, a pipe or a socket); expected a {kind} file")
+        raise error(f"{path}: is not a regular file (a device, a pipe or a socket); expected a {kind} file")
+    with os.fdopen(descriptor, "rb") as file:
         try:
             data = file.read(limit_bytes + 1)
         except OSError as exc:

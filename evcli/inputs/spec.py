@@ -14,6 +14,7 @@ import hashlib
 import json
 import typing
 import unicodedata
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Annotated, Any, ClassVar, Literal, Union
 
@@ -39,7 +40,7 @@ from evcli.inputs.resources import CONTROL_CATEGORIES, read_text, short_repr
 def _not_a_boolean(value: Any) -> Any:
     """A number field takes numbers: YAML's ``yes``/``true`` is not 1 (pydantic would take it)."""
     if isinstance(value, bool):
-        raise ValueError(f"expected a number, not a true/false value (got {value})")
+        raise ValueError("expected a number, not a true/false value")  # the message adds what it got
     return value
 
 
@@ -560,8 +561,12 @@ class VehicleSpec(SpecModel):
     def with_values(self, changes: dict[str, Any]) -> VehicleSpec:
         """A copy with dotted-path changes (``{"body.mass_kg": 1800}``), validated like a
         config: a bad path or value is a one-line ``ConfigError``."""
+        if not isinstance(changes, Mapping):
+            raise ConfigError(f"with_values: {short_repr(changes)}: expected a mapping of dotted paths to values")
         data = self.model_dump()
         for path, value in changes.items():
+            if not isinstance(path, str):
+                raise ConfigError(f"with_values: {short_repr(path)}: expected a dotted path such as 'body.mass_kg'")
             node = data
             *parents, leaf = path.split(".")
             for key in parents:
@@ -646,7 +651,7 @@ def _format_error(source: str, error: dict) -> str:
     else:
         message = error["msg"].removeprefix("Value error, ")
     got = error.get("input")
-    shown = "" if isinstance(got, dict) else f" (got {short_repr(got)})"
+    shown = "" if isinstance(got, dict) or "(got " in message else f" (got {short_repr(got)})"
     return f"{source}: {where}: {message}{shown}"
 
 

@@ -133,18 +133,21 @@ def write_file(target: Path, text: str) -> None:
             os.fsync(f.fileno())
         os.chmod(staging, 0o666 & ~_umask())
         os.replace(staging, target)
-    except BaseException:
+        _committed.append(target)
+    except BaseException as exc:
         with contextlib.suppress(OSError):
             os.unlink(staging)
+        if isinstance(exc, OSError):  # a full disk, a quota: the file's trouble, not the terminal's
+            raise OutputError(f"{target}: cannot write ({exc.strerror or exc}); nothing was written") from None
         raise
 
 
-_committed: list[Path] = []  # result folders moved into place by this process, in order
+_committed: list[Path] = []  # result folders (and single files) moved into place by this process, in order
 
 
 def committed_folders() -> list[Path]:
-    """The result folders this process has moved into place so far (an interrupt after one of
-    them came too late to stop it)."""
+    """The result folders (and single files, a track import's cycle) this process has moved into
+    place so far (an interrupt after one of them came too late to stop it)."""
     return list(_committed)
 
 

@@ -134,6 +134,17 @@ def cycle_sequence(text: str) -> list[DriveCycle]:
     return [resolve_cycle(name) for name in names]
 
 
+SHOWN_NAMES = 4  # a sequence of more cycles is named by its first few and a count
+
+
+def sequence_name(cycles: list[DriveCycle]) -> str:
+    """The name of cycles driven one after another: ``udds+hwfet``, or the first few and a count."""
+    names = [c.name for c in cycles]
+    if len(names) <= SHOWN_NAMES:
+        return "+".join(names)
+    return "+".join(names[:SHOWN_NAMES]) + f"+... ({len(names)} cycles)"
+
+
 def range_test(
     spec: VehicleSpec,
     config_label: str,
@@ -147,7 +158,7 @@ def range_test(
     for cycle in cycles:
         _check_repeatable(cycle)
     check_driver_steps([spec], [config_label], methods)
-    unit = joined(cycles, "+".join(c.name for c in cycles))
+    unit = joined(cycles, sequence_name(cycles))
     vehicle, driver, time_step_s = assemble([spec])
     b = vehicle.battery
     usable_kwh = float(battery.energy_between_kwh(b, b.soc_min_frac, b.initial_soc_frac)[0])

@@ -10,10 +10,11 @@ import numpy as np
 from evcli.engine.assembly import assemble, kind_groups
 from evcli.engine.drive_quality import epa_band_mps, j2951_ratings, j2951_road_load
 from evcli.engine.driver_stability import unstable_step_problems
+from evcli.engine.executors import EXECUTORS
 from evcli.engine.simulation import DEFAULT_EXECUTOR, METHODS, BatchResult, cycle_grid, simulate
 from evcli.engine.totals import SHORTFALL_TOLERANCE_N
 from evcli.engine.validity import EPA_TOLERATED_EXCURSION_S, SHORTFALL_TOLERATED_S, always_defined, invalid_because
-from evcli.errors import ConfigError
+from evcli.errors import ConfigError, SimulationError
 from evcli.inputs.cycles import DriveCycle
 from evcli.inputs.resources import readable
 from evcli.inputs.spec import VehicleSpec
@@ -103,6 +104,12 @@ def _refuse_unstable_steps(groups, config_labels, methods) -> None:
         raise ConfigError(problems[0] + more)
 
 
+def check_executor(executor) -> None:
+    """``executor`` names an engine's executor (``engine.executors.EXECUTORS``)."""
+    if executor not in EXECUTORS:
+        raise SimulationError(f"executor {executor!r}: expected one of {', '.join(EXECUTORS)}")
+
+
 def run_vehicles(
     specs, config_labels, cycle: DriveCycle, methods=METHODS, executor: str = DEFAULT_EXECUTOR
 ) -> list[RunOutcome]:
@@ -110,6 +117,7 @@ def run_vehicles(
     shared kinds (the engines' batch dimension); each outcome is number for number that of its
     own ``run_vehicle``. A forward run at a step its driver is not stable at is refused
     (:func:`check_driver_steps`)."""
+    check_executor(executor)
     groups = [(group, assemble([specs[i] for i in group])) for group in kind_groups(specs)]
     _refuse_unstable_steps(groups, config_labels, methods)
     outcomes: list[RunOutcome | None] = [None] * len(specs)

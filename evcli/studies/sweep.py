@@ -394,12 +394,24 @@ def sweep_parts(plan: SweepPlan, variants: SweepVariants, keep_traces: bool, exe
     time."""
     from evcli.studies.dispatch import InProcess
 
+    check_whole_number("--chunk", size, 1)
     dispatch = dispatch or InProcess()
     tasks = [
         (first, {p: v[first : first + n] for p, v in variants.table.items()}, variants.valid[first : first + n])
         for first, n in part_ranges(variants.count, size or part_size(plan))
     ]
     yield from dispatch.ordered(simulate_part, tasks, shared=plan, options=(keep_traces, executor))
+
+
+def check_whole_number(option: str, value, least: int, most: int | None = None) -> None:
+    """``value`` (None: the default) is a whole number from ``least`` to ``most``: the command
+    line's bounds, asked of the Python API's arguments too (a SweepError naming the option)."""
+    if value is None:
+        return
+    whole = isinstance(value, int) and not isinstance(value, bool)
+    if not whole or value < least or (most is not None and value > most):
+        span = f"from {least} to {most}" if most is not None else f"of at least {least}"
+        raise SweepError(f"{option} {value!r}: expected a whole number {span}")
 
 
 def variant_count(plan: SweepPlan) -> int:
