@@ -70,7 +70,7 @@ def test_a_full_stdout_is_one_line():
     """Row 23: `evsim cycles > /dev/full`."""
     with open("/dev/full", "w") as full:
         done = subprocess.run([sys.executable, "-m", "evcli", "cycles"], stdout=full, stderr=subprocess.PIPE, text=True)
-    expected = "evsim: error: cannot write to standard output: No space left on device\n"
+    expected = "evsim: error: cannot write to standard output: No space left on device; nothing was written\n"
     assert done.returncode == 2 and done.stderr == expected
 
 
@@ -109,7 +109,7 @@ def test_a_failed_final_rename_puts_the_earlier_results_back(tmp_path, monkeypat
     rename = os.rename
 
     def refuses_the_staging_folder(source, destination):
-        if ".tmp-" in str(source):
+        if ".evsim-tmp-" in str(source):
             raise OSError(errno.EXDEV, "Invalid cross-device link")
         rename(source, destination)
 
@@ -127,7 +127,7 @@ def test_an_interrupt_after_the_results_are_in_place_says_so(tmp_path, monkeypat
     rmtree = evcli.outputs.folders.shutil.rmtree
 
     def interrupted_on_the_old_folder(path, *args, **kwargs):
-        if ".old-" in str(path):
+        if ".evsim-old-" in str(path):
             raise KeyboardInterrupt
         rmtree(path, *args, **kwargs)
 
@@ -138,16 +138,25 @@ def test_an_interrupt_after_the_results_are_in_place_says_so(tmp_path, monkeypat
 
 
 def test_what_a_killed_run_left_is_removed_by_the_next_run_there(tmp_path):
-    """A staging folder and a set-aside folder of a process that is gone are removed (and said);
-    one of a live process (a run writing there now) is left alone."""
+    """A staging folder and a set-aside folder of a process that is gone, each marked as evsim's,
+    are removed (and said); one of a live process (a run writing there now) is left alone, as is
+    one beside another target."""
     dead, alive = _dead_pid(), os.getpid()
-    (tmp_path / f".out.tmp-{dead}-abc").mkdir()
-    (tmp_path / f".out.old-{dead}-def" / "out").mkdir(parents=True)
-    (tmp_path / f".out.tmp-{alive}-ghi").mkdir()
-    (tmp_path / f".other.tmp-{dead}-jkl").mkdir()  # beside another target: not this run's business
+    made = {
+        ".out.evsim-tmp-{}-abc": ("out", "tmp", dead),
+        ".out.evsim-old-{}-def": ("out", "old", dead),
+        ".out.evsim-tmp-{}-ghi": ("out", "tmp", alive),
+        ".other.evsim-tmp-{}-jkl": ("other", "tmp", dead),  # beside another target: not this run's business
+    }
+    for pattern, (name, kind, pid) in made.items():
+        (tmp_path / pattern.format(pid)).mkdir()
+        (tmp_path / pattern.format(pid) / evcli.outputs.folders.LEFTOVER_MARKER).write_text(
+            evcli.outputs.folders._marker_text(name, kind, pid)
+        )
+    (tmp_path / f".out.evsim-old-{dead}-def" / "out").mkdir()
     result = invoke(*RUN, "--out", tmp_path / "out")
     assert result.exit_code == 0 and result.stderr.count("evsim: note: removed ") == 2
-    assert _hidden(tmp_path) == [f".other.tmp-{dead}-jkl", f".out.tmp-{alive}-ghi"]
+    assert _hidden(tmp_path) == [f".other.evsim-tmp-{dead}-jkl", f".out.evsim-tmp-{alive}-ghi"]
 
 
 # The console script, with SIGTERM sent to its whole process group from inside one phase of its

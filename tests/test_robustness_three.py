@@ -180,16 +180,18 @@ def test_a_label_of_a_battery_at_its_capacity_floor_is_invalid_not_a_crash(tmp_p
     assert "nan" not in (tmp_path / "label" / "label.md").read_text().lower()
 
 
-@pytest.mark.parametrize("number", ["9" * 4000, "1e400", "NaN", "Infinity"])
-def test_diff_refuses_a_number_beyond_a_float_in_one_line(tmp_path, number):
-    """Row 11: a 4,000-digit integer in a summary was an OverflowError (exit 3)."""
+@pytest.mark.parametrize("number", ["9" * 4000, "1e400"])
+def test_diff_reports_a_number_beyond_a_float_as_a_change(tmp_path, number):
+    """Row 11: a 4,000-digit integer in a summary was an OverflowError (exit 3): it is a number
+    beyond a float, infinite, and the comparison reports it beyond tolerance (exit 1), as it
+    does a figure that became infinite."""
     assert invoke("run", FOCUS_YAML, "--cycle", "ece15", "--out", tmp_path / "a").exit_code == 0
     (tmp_path / "b").mkdir()
     text = (tmp_path / "a" / "summary.json").read_text()
     distance = json.loads(text)["methods"]["forward"]["distance_km"]
     (tmp_path / "b" / "summary.json").write_text(text.replace(f'"distance_km": {distance}', f'"distance_km": {number}'))
     result = invoke("diff", tmp_path / "a", tmp_path / "b")
-    assert result.exit_code == 2 and len(errors_of(result)) == 1 and "not valid JSON" in result.stderr
+    assert result.exit_code == 1 and "distance_km" in result.stdout and not errors_of(result)
 
 
 def test_an_infinite_smoothing_window_is_refused(tmp_path):

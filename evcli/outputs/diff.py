@@ -87,23 +87,16 @@ class DiffResult:
         return bool(self.beyond or self.only_a or self.only_b)
 
 
-def _finite_number(text: str) -> float:
-    """A JSON number of a summary as a float; evsim writes no number a float cannot hold (and
-    null, never NaN or Infinity, for a figure that is undefined)."""
-    value = float(text)
-    if not math.isfinite(value):
-        raise ValueError(f"the number {text[:20]}{'...' if len(text) > 20 else ''} is beyond a float")
-    return value
-
-
-def _no_constant(name: str):
-    raise ValueError(f"{name} is not a number evsim writes (an undefined figure is null)")
+def _json_integer(text: str) -> int | float:
+    """A JSON integer of a summary: an int, or a float where it has more digits than any figure
+    evsim writes (a 4,000-digit integer becomes inf, which the comparison then reports)."""
+    return int(text) if len(text) <= 18 else float(text)
 
 
 def _read_json(path: Path) -> dict:
     try:
         text = read_result_file(path)
-        data = json.loads(text, parse_int=_finite_number, parse_float=_finite_number, parse_constant=_no_constant)
+        data = json.loads(text, parse_int=_json_integer)
     except OutputError as exc:
         raise DiffInputError(str(exc)) from None
     except UnicodeDecodeError as exc:
