@@ -216,6 +216,12 @@ def api_calls(tmp_path):
         )
 
     return {
+        "load_spec(None)": lambda: evcli.load_spec(None),
+        "load_spec(3)": lambda: evcli.load_spec(3),
+        "load_cycle()": lambda: evcli.load_cycle(),
+        "simulate([], cycle)": lambda: evcli.simulate([], cycle),
+        "sweep(vary=None)": lambda: evcli.sweep(spec, "ece15", None, tmp_path / "s"),
+        "sweep(vary=[3])": lambda: evcli.sweep(spec, "ece15", [3], tmp_path / "s"),
         "with_values(None)": lambda: spec.with_values(None),
         "with_values(list)": lambda: spec.with_values([("body.mass_kg", 1)]),
         "with_values({1: 2})": lambda: spec.with_values({1: 2}),
