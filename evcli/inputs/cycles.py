@@ -110,12 +110,7 @@ class DriveCycle:
         The step is shortened so that a whole number of steps spans the cycle exactly.
         """
         duration_s = self.duration_s
-        wanted = duration_s / time_step_s
-        if not wanted <= MAX_GRID_STEPS:  # also catches an overflow to inf
-            raise CycleError(
-                f"{self.name}: {duration_s:g} s at {time_step_s:g} s a step is {wanted:.3g} steps; evsim runs at most "
-                f"{MAX_GRID_STEPS:,} a cycle (raise simulation.time_step_s or shorten the cycle)"
-            )
+        wanted = check_grid_steps(self.name, duration_s, time_step_s)
         steps = max(int(np.ceil(wanted - 1e-9)), 1)
         dt_s = duration_s / steps if duration_s > 0 else time_step_s
         time_s = self.time_s[0] + dt_s * np.arange(steps + 1)
@@ -247,6 +242,18 @@ def resolve_cycle(name_or_path: str) -> DriveCycle:
 
 
 MAX_GRID_STEPS = 20_000_000  # 23 days at 0.1 s: a limit on the work (and memory) one run may ask for
+
+
+def check_grid_steps(name: str, duration_s: float, time_step_s: float) -> float:
+    """The steps of ``duration_s`` at ``time_step_s`` (a fraction), or a CycleError naming
+    ``name`` if they are more than MAX_GRID_STEPS: checked before anything is allocated."""
+    wanted = duration_s / time_step_s
+    if not wanted <= MAX_GRID_STEPS:  # also catches an overflow to inf
+        raise CycleError(
+            f"{name}: {duration_s:g} s at {time_step_s:g} s a step is {wanted:.3g} steps; evsim runs at most "
+            f"{MAX_GRID_STEPS:,} a cycle (raise simulation.time_step_s or shorten the cycle)"
+        )
+    return wanted
 MAX_CYCLE_BYTES = 256_000_000  # a day of 10 Hz logging is ~14 MB; more is not a drive cycle
 
 
@@ -278,15 +285,26 @@ def parse_cycle_text(path: Path, text: str, name: str | None = None, hint: bool 
         raise CycleError(f"{path}: no data rows after the header")
     if len(body) < 2:
         raise CycleError(f"{path}: only one data row; a cycle needs at least two samples")
-    data = {c: np.empty(len(body)) for c in ("time_s", speed_column, *OPTIONAL_COLUMNS) if c in columns}
-    index = {c: columns.index(c) for c in data}
-    for i, (line, row) in enumerate(body):
+    for line, row in body:
         if len(row) != len(columns):
             raise CycleError(f"{path}: row {line}: expected {len(columns)} values, got {len(row)}")
-        for column, j in index.items():
-            data[column][i] = csv_number(path, line, column, row[j], CycleError)
+    wanted = [c for c in ("time_s", speed_column, *OPTIONAL_COLUMNS) if c in columns]
+    data = {c: _column_numbers(path, body, c, columns.index(c)) for c in wanted}
     lines = np.array([line for line, _ in body])
     return _checked_cycle(path, name or path.stem, data, lines, speed_column, hint)
+
+
+def _column_numbers(path: Path, body: list, column: str, j: int) -> np.ndarray:
+    """Column ``j`` of the rows ``body`` as finite numbers: parsed at once (``float`` over the
+    column), and cell by cell only to name the row of a cell that is not one."""
+    try:
+        values = np.array(list(map(float, (row[j] for _, row in body))))
+    except ValueError:
+        values = None
+    if values is None or not np.all(np.isfinite(values)):
+        for line, row in body:
+            csv_number(path, line, column, row[j], CycleError)
+    return values
 
 
 def cycle_from_columns(name: str, time_s: np.ndarray, speed_mps: np.ndarray, grade_frac: np.ndarray) -> DriveCycle:
