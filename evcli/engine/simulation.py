@@ -53,11 +53,16 @@ def cycle_grid(method: str, cycle: DriveCycle, time_step_s: float) -> CycleGrid:
     schedule is resampled so that a step stays short against what the battery can give: the
     step that reaches the SOC floor is the last one driven, and a step of an hour would take the
     SOC far below it."""
+    return cycle.on_grid(grid_step_s(method, cycle, time_step_s))
+
+
+def grid_step_s(method: str, cycle: DriveCycle, time_step_s: float) -> float:
+    """The step of :func:`cycle_grid`'s grid (before it is shortened to fit the cycle)  [s]."""
     if method == "backward":
         native_s = cycle.uniform_step_s()
         if native_s is not None and native_s <= BACKWARD_NATIVE_MAX_STEP_S:
-            return cycle.on_grid(native_s)
-    return cycle.on_grid(time_step_s)
+            return native_s
+    return time_step_s
 
 
 def simulate(

@@ -26,11 +26,11 @@ import numpy as np
 from evcli import units
 from evcli.engine.assembly import assemble
 from evcli.engine.drive_quality import epa_band_mps
-from evcli.engine.simulation import DEFAULT_EXECUTOR, METHODS, cycle_grid, simulate
+from evcli.engine.simulation import DEFAULT_EXECUTOR, METHODS, cycle_grid, grid_step_s, simulate
 from evcli.engine.totals import SHORTFALL_TOLERANCE_N
 from evcli.engine.validity import EPA_TOLERATED_EXCURSION_S, SHORTFALL_TOLERATED_S
 from evcli.errors import CycleError, SimulationError
-from evcli.inputs.cycles import DriveCycle, joined, resolve_cycle
+from evcli.inputs.cycles import DriveCycle, check_grid_steps, joined, resolve_cycle
 from evcli.inputs.spec import VehicleSpec
 from evcli.physics import battery
 from evcli.studies.run import check_driver_steps, stretches
@@ -131,7 +131,8 @@ def cycle_sequence(text: str) -> list[DriveCycle]:
     names = [part.strip() for part in text.split(",")]
     if not all(names):
         raise CycleError(f"--cycle '{text}': an empty name in the list (expected NAME or NAME,NAME,...)")
-    return [resolve_cycle(name) for name in names]
+    cycles = {name: resolve_cycle(name) for name in dict.fromkeys(names)}  # each read once, however often named
+    return [cycles[name] for name in names]
 
 
 SHOWN_NAMES = 4  # a sequence of more cycles is named by its first few and a count
@@ -160,6 +161,8 @@ def range_test(
     check_driver_steps([spec], [config_label], methods)
     unit = joined(cycles, sequence_name(cycles))
     vehicle, driver, time_step_s = assemble([spec])
+    for method in methods:  # the shortest course laid out, checked before anything is driven
+        check_grid_steps(f"{unit.name} x 2", 2 * unit.duration_s, grid_step_s(method, unit, time_step_s))
     b = vehicle.battery
     usable_kwh = float(battery.energy_between_kwh(b, b.soc_min_frac, b.initial_soc_frac)[0])
     if usable_kwh <= 0.0:
