@@ -143,22 +143,27 @@ def test_bad_cycle_files_say_what_is_wrong(tmp_path, text, expected):
     assert expected in str(caught.value)
 
 
-def test_a_day_of_10_hz_log_runs(tmp_path):
-    # 24 h at 10 Hz: 864,001 samples, UDDS over and over; the backward engine works on them as given
+def test_a_10_hz_log_runs_on_its_own_samples_and_its_trace_is_written_in_blocks(tmp_path, monkeypatch):
+    """An hour at 10 Hz (36,001 samples, UDDS over and over): the backward engine works on the
+    samples as given, and the trace, formatted block by block to bound its memory (50,000 rows a
+    block; 3,000 here, so that the hour crosses twelve seams), has every sample once, in order.
+    A day (864,001 samples) is the same code at 24 times the work."""
+    from evcli.outputs import run_report
+
+    monkeypatch.setattr(run_report, "CSV_ROWS_PER_BLOCK", 3_000)
     udds = resolve_cycle("udds")
-    time_s = np.arange(0, 864_001) / 10.0
+    time_s = np.arange(0, 36_001) / 10.0
     speed_kmh = np.interp(time_s % udds.duration_s, udds.time_s, udds.speed_mps * 3.6)
-    path = tmp_path / "day.csv"
+    path = tmp_path / "hour.csv"
     np.savetxt(path, np.column_stack([time_s, speed_kmh]), fmt="%.1f,%.3f", header="time_s,speed_kmh", comments="")
     out = tmp_path / "out"
-    big = tmp_path / "big.yaml"
-    big.write_text(FOCUS_YAML.read_text().replace("capacity_kwh: 23 ", "capacity_kwh: 500 "))
-    result = invoke("run", big, "--cycle", path, "--method", "backward", "--out", out)
+    result = invoke("run", FOCUS_YAML, "--cycle", path, "--method", "backward", "--out", out)
     assert result.exit_code == 0, result.output
     summary = json.loads((out / "summary.json").read_text())["methods"]["backward"]
-    assert summary["distance_km"] == pytest.approx(86400 / udds.duration_s * udds.distance_m / 1000, rel=2e-3)
-    with open(out / "backward.csv") as trace:
-        assert sum(1 for _ in trace) == 864_002  # header + every sample
+    driven_km = np.trapezoid(np.round(speed_kmh, 3) / 3.6, time_s) / 1000  # the log's distance as written
+    assert summary["distance_km"] == pytest.approx(driven_km, rel=1e-6)
+    written = np.loadtxt(out / "backward.csv", delimiter=",", skiprows=1, usecols=0)
+    np.testing.assert_allclose(written, time_s, rtol=0, atol=5e-5)  # every sample once, in order (%.7g)
 
 
 # ---------------------------------------------------------------- YAML
