@@ -14,8 +14,8 @@ from evcli import units
 from evcli.cli import INTERNAL_ERROR, run_cli
 from evcli.engine.assembly import assemble
 from evcli.engine.simulation import cycle_grid, simulate
-from evcli.inputs.cycles import DriveCycle
-from evcli.inputs.spec import VehicleSpec, load_spec, spec_from_mapping
+from evcli.inputs.cycles import DriveCycle, step_distances_m
+from evcli.inputs.spec import KINDS, VehicleSpec, load_spec, spec_from_mapping
 from evcli.physics import motor
 
 REPO = Path(__file__).resolve().parents[1]
@@ -215,3 +215,58 @@ def focus_as_efficiency_map(spec: VehicleSpec, speeds: int = 21, torques: int = 
         "inertia_kg_m2": mapped.inertia_kg_m2,
     }
     return spec_from_mapping(data, "focus as an efficiency map")
+
+
+# an example spec of each kind of each section: the Focus carries the first kind of each; the
+# loss-map motor is the Focus's own motor sampled as a map (above). tests/test_contracts.py holds
+# each kind to its invariants; tests/test_executors.py drives them all with both executors.
+KIND_EXAMPLES = {
+    (section, kind): lambda: load_spec(FOCUS_YAML) for section, members in KINDS.items() for kind in members
+}
+KIND_EXAMPLES["motor", "loss_map"] = lambda: focus_as_loss_map(load_spec(FOCUS_YAML))
+KIND_EXAMPLES["motor", "efficiency_map"] = lambda: focus_as_efficiency_map(load_spec(FOCUS_YAML))
+KIND_EXAMPLES["road_load", "coastdown"] = lambda: focus_on_its_coastdown(load_spec(FOCUS_YAML))
+KIND_EXAMPLES["battery", "soc_table"] = lambda: focus_with_soc_table(load_spec(FOCUS_YAML))
+KIND_EXAMPLES["charger", "power_table"] = lambda: variant(
+    load_spec(FOCUS_YAML),
+    charger={"kind": "power_table", "power_kw": [3.3, 6.6], "efficiency_pct": [85.0, 90.0], "charging_power_kw": 6.6},
+)
+KIND_EXAMPLES["driver", "lqr"] = lambda: variant(
+    load_spec(FOCUS_YAML),
+    driver={"kind": "lqr", "error_weight_per_mps2": 0.25, "integral_weight_per_m2": 0.04,
+            "pedal_weight_per_frac2": 1.0, "feedforward": False},
+)  # fmt: skip
+
+# A short cycle that takes every branch of the step rules, as (time [s], speed [m/s]) knots and
+# the grade over stretches of time, sampled at 1 s (160 s, 1,600 forward steps at 0.1 s). For the
+# Focus (250 N m through 7.82:1 on 0.321 m wheels: 5.9 kN at the wheels, 3.4 m/s^2; 107 kW;
+# 50 kW of charge acceptance): a standstill; a launch asking 4 m/s^2 (beyond the torque limit,
+# then beyond P_max); 24 m/s down an 8 % descent (about 21 kW regenerated, within the battery's
+# limit, for long enough to charge 94.9 % to the 95 % ceiling); braking at 4 m/s^2 from 24 m/s
+# (163 kW, beyond the battery's 50 kW: the friction brakes take the rest) down through the
+# regeneration fade to a stop; braking at 1 m/s^2 from 15 m/s onto a 6 % climb, a stop on it and
+# the start up it.
+BRANCH_KNOTS = ((0, 0), (5, 0), (11, 24), (75, 24), (80, 4), (83, 0), (88, 0), (98, 15), (113, 0), (120, 0),
+                (130, 12), (150, 12), (155, 0), (160, 0))  # fmt: skip
+BRANCH_GRADES = ((14, 72, -0.08), (102, 150, 0.06))  # (from [s], to [s], grade [-])
+
+
+def branch_cycle(heights: bool = False) -> DriveCycle:
+    """The cycle of BRANCH_KNOTS and BRANCH_GRADES, its road given by its grade or (``heights``)
+    by the heights that grade climbs (:func:`as_heights`)."""
+    knot_s, knot_mps = np.array(BRANCH_KNOTS, dtype=float).T
+    time_s = np.arange(0.0, knot_s[-1] + 0.5, 1.0)
+    grade_frac = np.zeros_like(time_s)
+    for start_s, end_s, grade in BRANCH_GRADES:
+        grade_frac[(time_s >= start_s) & (time_s <= end_s)] = grade
+    cycle = DriveCycle("branches", time_s, np.interp(time_s, knot_s, knot_mps), grade_frac)
+    return as_heights(cycle) if heights else cycle
+
+
+def as_heights(cycle: DriveCycle) -> DriveCycle:
+    """The same road given by its heights: each interval rises by its distance times the sine of
+    the grade the engines give it from the grade cycle (the mean of its two ends' grade)."""
+    grade = 0.5 * (cycle.grade_frac[1:] + cycle.grade_frac[:-1])
+    rise_m = step_distances_m(cycle.time_s, cycle.speed_mps) * grade / np.sqrt(1.0 + grade**2)
+    heights_m = np.concatenate(([0.0], np.cumsum(rise_m)))
+    return DriveCycle(f"{cycle.name}-heights", cycle.time_s, cycle.speed_mps, cycle.grade_frac, elevation_m=heights_m)

@@ -1,7 +1,8 @@
 """The coast-down road load (road_load kind ``coastdown``): F = A + B v + C v^2 at any speed, the
 documents' lbf units converted by hand, a car coasting with its drivetrain turning follows the
 coast-down curve exactly (and pays no motor loss for it: the coefficients hold it), both executors
-agree, and a config of the kind runs with a report that says which terms its rows come from."""
+agree (tests/test_executors.py), and a config of the kind runs with a report that says which terms
+its rows come from."""
 
 from __future__ import annotations
 
@@ -13,7 +14,6 @@ from evcli.engine.assembly import assemble
 from evcli.physics import road_load
 from tests.conftest import (
     FOCUS_EPA_COASTDOWN,
-    assert_executors_agree,
     constant_cycle,
     focus_on_its_coastdown,
     invoke,
@@ -72,13 +72,6 @@ def test_a_coasting_car_follows_the_coast_down_curve_and_pays_no_motor_loss(focu
     assert 19.0 < trace["speed_mps"][-1] < 21.0
     assert np.all(trace["motor_torque_nm"] == 0.0) and np.all(trace["motor_loss_w"] == 0.0)
     np.testing.assert_allclose(trace["battery_power_w"][1:], coasting.auxiliaries.power_w, rtol=1e-12)
-
-
-@pytest.mark.parametrize("method", ["backward", "forward"])
-def test_the_executors_agree_on_a_coast_down_road_load(focus, method):
-    from evcli.inputs.cycles import resolve_cycle
-
-    assert_executors_agree(focus_on_its_coastdown(focus), resolve_cycle("us06"), method)
 
 
 def _config_file(tmp_path, road_load_block: dict, focus) -> object:

@@ -22,35 +22,17 @@ from evcli.engine.assembly import ASSEMBLY, driver_records, spec_columns, spec_k
 from evcli.engine.records import Vehicle as VehicleRecords
 from evcli.engine.step import vehicle_at_step
 from evcli.inputs.cycles import resolve_cycle
-from evcli.inputs.spec import KINDS, load_spec
+from evcli.inputs.spec import KINDS
 from evcli.physics import brakes, powertrain, road_load, transmission
 from tests.conftest import (
-    FOCUS_YAML,
-    focus_as_efficiency_map,
-    focus_as_loss_map,
-    focus_on_its_coastdown,
-    focus_with_soc_table,
+    KIND_EXAMPLES,
     invoke,
     run_one,
     variant,
 )
 
-# an example spec of each kind of each section: the Focus carries the first kind of each; the
-# loss-map motor is the Focus's own motor sampled as a map (tests/conftest.py)
-EXAMPLES = {(section, kind): lambda: load_spec(FOCUS_YAML) for section, members in KINDS.items() for kind in members}
-EXAMPLES["motor", "loss_map"] = lambda: focus_as_loss_map(load_spec(FOCUS_YAML))
-EXAMPLES["motor", "efficiency_map"] = lambda: focus_as_efficiency_map(load_spec(FOCUS_YAML))
-EXAMPLES["road_load", "coastdown"] = lambda: focus_on_its_coastdown(load_spec(FOCUS_YAML))
-EXAMPLES["battery", "soc_table"] = lambda: focus_with_soc_table(load_spec(FOCUS_YAML))
-EXAMPLES["charger", "power_table"] = lambda: variant(
-    load_spec(FOCUS_YAML),
-    charger={"kind": "power_table", "power_kw": [3.3, 6.6], "efficiency_pct": [85.0, 90.0], "charging_power_kw": 6.6},
-)
-EXAMPLES["driver", "lqr"] = lambda: variant(
-    load_spec(FOCUS_YAML),
-    driver={"kind": "lqr", "error_weight_per_mps2": 0.25, "integral_weight_per_m2": 0.04,
-            "pedal_weight_per_frac2": 1.0, "feedforward": False},
-)  # fmt: skip
+# an example spec of each kind of each section (tests/conftest.py)
+EXAMPLES = KIND_EXAMPLES
 KIND_CASES = [
     pytest.param(section, kind, id=f"{section}:{kind}") for section, members in KINDS.items() for kind in members
 ]

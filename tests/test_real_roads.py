@@ -15,11 +15,11 @@ from evcli import units
 from evcli.engine.assembly import assemble
 from evcli.engine.simulation import cycle_grid
 from evcli.errors import CycleError
-from evcli.inputs.cycles import DriveCycle, load_cycle_csv, step_distances_m
+from evcli.inputs.cycles import DriveCycle, load_cycle_csv
 from evcli.inputs.spec import load_spec
 from evcli.inputs.tracks import MAX_SPAN_S, read_track, track_to_cycle
 from evcli.studies.range import range_test
-from tests.conftest import REPO, invoke, run_one, variant
+from tests.conftest import REPO, as_heights, invoke, run_one, variant
 from tests.test_tracks import M_PER_DEG, gpx_track
 
 BUNDLED = sorted((REPO / "configs").glob("*.yaml"))
@@ -45,15 +45,6 @@ def stop_on_a_hill() -> DriveCycle:
     distance_m = np.concatenate(([0.0], np.cumsum(0.5 * (speed_mps[1:] + speed_mps[:-1]))))
     on_hill = (distance_m > 120.0) & (distance_m < distance_m[-1] - 120.0)
     return DriveCycle("hill-grade", time_s, speed_mps, np.where(on_hill, HILL_GRADE, 0.0))
-
-
-def as_heights(cycle: DriveCycle) -> DriveCycle:
-    """The same road given by its heights: each interval rises by its distance times the sine of
-    the grade the engines give it from the grade cycle (the mean of its two ends' grade)."""
-    grade = 0.5 * (cycle.grade_frac[1:] + cycle.grade_frac[:-1])
-    rise_m = step_distances_m(cycle.time_s, cycle.speed_mps) * grade / np.sqrt(1.0 + grade**2)
-    heights_m = np.concatenate(([0.0], np.cumsum(rise_m)))
-    return DriveCycle("hill-heights", cycle.time_s, cycle.speed_mps, cycle.grade_frac, elevation_m=heights_m)
 
 
 def grade_work_bound_kwh(spec, cycle: DriveCycle, trace) -> float:

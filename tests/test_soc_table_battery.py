@@ -1,7 +1,7 @@
 """The SOC-table battery (battery kind ``soc_table``): flat tables are the paper's constant
 battery, eq. (15)'s power limit follows the tables at each step's SOC, the voltage sags toward
 empty, the ledger closes within the closed-form error of taking V_oc at each step's start, and
-both executors agree."""
+both executors agree (tests/test_executors.py)."""
 
 from __future__ import annotations
 
@@ -16,7 +16,6 @@ from evcli.inputs.cycles import resolve_cycle
 from evcli.physics import battery, powertrain
 from tests.conftest import (
     EXAMPLE_SOC_TABLE,
-    assert_executors_agree,
     focus_with_soc_table,
     invoke,
     run_one,
@@ -107,11 +106,6 @@ def test_the_ledger_closes_within_the_error_of_v_oc_at_the_steps_start(focus, me
     bound_kwh = 0.5 * steepest_v * np.sum((trace["battery_current_a"][1:] * time_step_s) ** 2) / charge_as / 3.6e6
     assert abs(summary["ledger_residual_kwh"]) <= bound_kwh
     assert abs(summary["ledger_residual_kwh"]) > 0.0  # the tables are not flat: there is something to bound
-
-
-@pytest.mark.parametrize("method", ["backward", "forward"])
-def test_the_executors_agree_on_a_soc_table_battery(focus, method):
-    assert_executors_agree(focus_with_soc_table(focus), resolve_cycle("us06"), method)
 
 
 def test_a_soc_table_config_runs_with_its_report(focus, tmp_path):
