@@ -80,14 +80,17 @@ def test_two_identical_runs_have_no_changes(tmp_path):
 
 
 def test_batch_equals_separate_runs_file_for_file(tmp_path):
+    """Every config over three cycles in one batch (the configs of each set of kinds one engine
+    call a cycle, the runs shared out): each run's files are those of `evsim run` alone. Three
+    short cycles show it as the CI's UDDS, NEDC and WLTP would."""
     assert len(CONFIGS) >= 3
     out = tmp_path / "batch"
-    result = invoke("batch", *CONFIGS, "--cycles", "udds,nedc,wltp", "--out", out, "--quiet")
+    result = invoke("batch", *CONFIGS, "--cycles", "ece15,eudc,nycc", "--out", out, "--quiet")
     assert result.exit_code == 0, result.output
     folders = sorted(p for p in out.iterdir() if p.is_dir())
     assert len(folders) == len(CONFIGS) * 3
     for config in CONFIGS:
-        for cycle, name in (("udds", "udds"), ("nedc", "nedc"), ("wltp", "wltc_class3b")):
+        for cycle, name in (("ece15", "ece15"), ("eudc", "eudc"), ("nycc", "nycc")):
             alone = tmp_path / f"alone-{Path(config).stem}-{name}"
             assert invoke("run", config, "--cycle", cycle, "--out", alone, "--quiet").exit_code == 0
             in_batch = out / f"{Path(config).stem}-{name}"
