@@ -15,11 +15,11 @@ The step rules read the vehicle with its battery as it is at the SOC the step st
 decides (its voltage, resistance and eq. 15's limit) feeds into the step.
 
 The functions work on one value per vehicle: numpy arrays in the numpy executor, one vehicle's
-scalars in the compiled one (``executors.py``); both run this source. The step rules and the
-larger phases are marked ``inline="always"``: numba then compiles them into the drive loop, not
-as calls (a call passes the state and the row through memory; inlined, a forward step takes a
-fifth less time, for 1.5 s more compiling once). Arrays never enter a step: a call that takes an
-array costs its reference counts.
+scalars in the compiled one (``executors.py``); both run this source. Like every jitable
+function, the step rules are inlined into the drive loop by LLVM (``physics.jitable``), not by
+numba: numba's own inlining (``inline="always"``) typed each step rule again inside the loop and
+took a third of a first run's compile for no measurable gain (docs/performance.md). Arrays never
+enter a step: a call that takes an array costs its reference counts.
 """
 
 from __future__ import annotations
@@ -97,7 +97,7 @@ def schedule_request_n(vehicle, schedule):
     return aero_n, rolling_n, grade_n, request_n
 
 
-@jitable(inline="always")
+@jitable
 def feedforward_pedal_frac(vehicle, driver, schedule):
     """Request: the driver's feed-forward, the pedal that the schedule's own demand needs over a
     step (the backward request as a pedal), for a driver that uses it (0 for one that does not)
@@ -208,7 +208,7 @@ def initial_row(vehicle, state, start_time_s, target_speed_mps):
 # --- the two step rules ---------------------------------------------------------------------------
 
 
-@jitable(inline="always")
+@jitable
 def backward_step(vehicle, state, schedule: ScheduleStep, time_step_s):
     """Backward (quasi-static): the schedule's speed sets the forces and the energy follows. The
     step is taken at its mean speed with its mean acceleration, so the schedule's kinetic energy
@@ -243,7 +243,7 @@ def backward_step(vehicle, state, schedule: ScheduleStep, time_step_s):
     )
 
 
-@jitable(inline="always")
+@jitable
 def forward_step(vehicle, driver, state, schedule: ScheduleStep, grade_frac, feedforward, time_step_s):
     """Forward (closed loop): the driver works the pedal, the powertrain answers within its
     limits and the speed follows from the net force. Returns (state after the step, its row).

@@ -87,7 +87,7 @@ def initial_totals(row0, band_low_mps, band_high_mps):
     )  # fmt: skip
 
 
-@jitable(inline="always")
+@jitable
 def add_step(t, row, live, driving_after, step_index, band_low_mps, band_high_mps, vehicle):
     """The totals after step ``step_index`` (its trace row ``row``): unchanged where ``live`` (the
     vehicle drove this step, 1/0) is 0; ``driving_after`` is 0 where this step ended the drive.
