@@ -21,7 +21,7 @@ from rich.console import Console
 from tabulate import tabulate
 
 from evcli import __version__, interrupts, units
-from evcli.engine.executors import COMPILE_NOTICE, EXECUTORS, kernel_is_compiled
+from evcli.engine.executors import COMPILE_NOTICE, EXECUTORS
 from evcli.errors import EvsimError, SweepError
 from evcli.inputs import resources, tracks
 from evcli.inputs.cycles import ALIASES, bundled_cycle_names, resolve_cycle
@@ -133,10 +133,18 @@ WorkersOption = Annotated[
 ]  # fmt: skip
 
 
-def _note_compiling(executor, quiet: bool) -> None:
-    """Say so before the first run after an install (or an update) compiles the kernel."""
-    if executor in ("compiled", Executor.compiled) and not quiet and not kernel_is_compiled():
-        typer.echo(f"evsim: note: {COMPILE_NOTICE}", err=True)
+@contextmanager
+def _noting_compiles(executor, quiet: bool):
+    """Within the context, say so (once) before numba compiles a kernel: the first run after an
+    install, an update or a kind's first use. Only this process's kernels: a Dask worker compiles
+    its own."""
+    if executor not in ("compiled", Executor.compiled) or quiet:
+        yield
+        return
+    from evcli.engine.kernel_cache import note_before_compiling
+
+    with note_before_compiling(lambda: typer.echo(f"evsim: note: {COMPILE_NOTICE}", err=True)):
+        yield
 
 
 def _warn_about(spec, source: str) -> None:
@@ -223,8 +231,8 @@ def run(
         methods = method.engines
         target = out if out is not None else Path("outputs") / f"{config_path.stem}-{drive_cycle.name}"
         check_writable(target)  # before the simulation, not after it
-        _note_compiling(executor, quiet)
-        outcome = run_vehicle(spec, config, drive_cycle, methods, executor.value)
+        with _noting_compiles(executor, quiet):
+            outcome = run_vehicle(spec, config, drive_cycle, methods, executor.value)
         files = run_folder_files(outcome, plots=not no_plots)
         written = write_folder(target, files, force=force)
     except EvsimError as exc:
@@ -306,8 +314,10 @@ def range_command(
         unit_name = "+".join(c.name for c in sequence)
         target = out if out is not None else Path("outputs") / f"{config_path.stem}-range-{unit_name}"
         check_writable(target)
-        _note_compiling(executor, quiet)
-        outcome = range_test(fully_charged(spec) if full else spec, config, sequence, method.engines, executor.value)
+        with _noting_compiles(executor, quiet):
+            outcome = range_test(
+                fully_charged(spec) if full else spec, config, sequence, method.engines, executor.value
+            )
         written = write_folder(target, range_folder_files(outcome, plots=not no_plots), force=force)
     except EvsimError as exc:
         _fail(str(exc), exc.exit_code)
@@ -357,8 +367,8 @@ def label(
         _warn_about(spec, str(config_path))
         target = out if out is not None else Path("outputs") / f"{config_path.stem}-label"
         check_writable(target)
-        _note_compiling(executor, quiet)
-        outcome = label_of(spec, config, method.engines, executor.value)
+        with _noting_compiles(executor, quiet):
+            outcome = label_of(spec, config, method.engines, executor.value)
         written = write_folder(target, label_folder_files(outcome), force=force)
     except EvsimError as exc:
         _fail(str(exc), exc.exit_code)
@@ -419,9 +429,9 @@ def batch(
             staged_folder(out, force) as (staging, written),
             _progress_bar(len(plans), quiet) as advance,
         ):
-            _note_compiling(engine if isinstance(dispatch, InProcess) else None, quiet)
-            runs = simulate_batch(plans, methods, engine, dispatch)
-            documents = write_batch(staging, plans, runs, plots=not no_plots, jobs=jobs, progress=advance)
+            with _noting_compiles(engine if isinstance(dispatch, InProcess) else None, quiet):
+                runs = simulate_batch(plans, methods, engine, dispatch)  # each run when its folder is written
+                documents = write_batch(staging, plans, runs, plots=not no_plots, jobs=jobs, progress=advance)
             write_files(staging, batch_files(documents, plots=not no_plots))
     except EvsimError as exc:
         _fail(str(exc), exc.exit_code)
@@ -548,10 +558,9 @@ def sweep(
             _progress_bar(part_count(plan, chunk), quiet) as advance,
         ):
             variants = sweep_variants(plan)
-            if variants.valid.any():
-                _note_compiling(engine if isinstance(dispatch, InProcess) else None, quiet)
-            parts = sweep_parts(plan, variants, traces, engine, chunk, dispatch)
-            write_sweep(staging, plan, variants, parts, not no_plots, advance, chosen_format)
+            with _noting_compiles(engine if isinstance(dispatch, InProcess) else None, quiet):
+                parts = sweep_parts(plan, variants, traces, engine, chunk, dispatch)
+                write_sweep(staging, plan, variants, parts, not no_plots, advance, chosen_format)
     except EvsimError as exc:
         _fail(str(exc), exc.exit_code)
     _note_written(target_out, written, quiet)

@@ -159,20 +159,49 @@ def test_the_table_has_a_row_per_variant_with_its_reason(tmp_path, table_format)
     assert rows.loc[valid, "problem"].isna().all()
 
 
-def test_a_sweep_says_when_it_compiles_its_kernel(tmp_path, monkeypatch):
-    """The first sweep after an install compiles the kernel (a few seconds): a note says so, and
-    only then; the kernel is cached once it ran."""
-    from evcli import cli
-    from evcli.engine.executors import COMPILE_NOTICE, kernel_is_compiled
+def _compiling_kernels(monkeypatch):
+    """Each kernel the drive asks for compiles a small function first (one in no cache: numba
+    compiles it, and broadcasts that it does), as a kernel not in the cache would."""
+    import numba
 
-    args = [*focus_sweep("body.mass_kg=1500,1700"), "--out"]
-    assert invoke(*args, tmp_path / "a").exit_code == 0
-    assert kernel_is_compiled()
-    assert "compiling" not in invoke(*args, tmp_path / "b").stderr
-    monkeypatch.setattr(cli, "kernel_is_compiled", lambda: False)
-    first = invoke(*args, tmp_path / "c")
+    from evcli.engine import kernel
+
+    real = kernel.kernel_for
+
+    def kernel_for(*flags):
+        fresh = numba.njit(lambda x: x + 1.0)  # a new function each time: never cached
+        drive = real(*flags)
+
+        def compile_then_drive(*args):
+            fresh(1.0)
+            return drive(*args)
+
+        return compile_then_drive
+
+    monkeypatch.setattr(kernel, "kernel_for", kernel_for)
+
+
+@pytest.mark.parametrize(
+    "command",
+    [
+        pytest.param(lambda: [*focus_sweep("body.mass_kg=1500,1700", method=None)], id="sweep"),
+        pytest.param(lambda: ["run", FOCUS_YAML, "--cycle", "ece15"], id="run"),
+        pytest.param(lambda: ["batch", FOCUS_YAML, "--cycles", "ece15,eudc", "--jobs", "1"], id="batch"),
+    ],
+)
+def test_a_command_says_once_before_it_compiles_and_never_when_it_loads(tmp_path, monkeypatch, command):
+    """The note comes from numba's own compile event: a command whose kernels are cached says
+    nothing; one that compiles (several kernels: both methods, several cycles) says it once."""
+    from evcli.engine.executors import COMPILE_NOTICE
+
+    warm = invoke(*command(), "--out", tmp_path / "warm")
+    assert warm.exit_code == 0 and "compiling" not in warm.stderr
+    _compiling_kernels(monkeypatch)
+    first = invoke(*command(), "--out", tmp_path / "first")
     assert first.exit_code == 0
-    assert first.stderr == f"evsim: note: {COMPILE_NOTICE}\n"
+    assert [line for line in first.stderr.splitlines() if "compiling" in line] == [f"evsim: note: {COMPILE_NOTICE}"]
+    quiet = invoke(*command(), "--out", tmp_path / "quiet", "--quiet")
+    assert quiet.exit_code == 0 and "compiling" not in quiet.stderr
 
 
 def test_the_statistics_merged_part_by_part_are_those_of_the_whole():

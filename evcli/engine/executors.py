@@ -119,12 +119,3 @@ def run(executor: str, method: str, vehicle: Vehicle, driver: tuple, schedule: S
     """Drive N vehicles over a schedule with ``executor``, keeping the whole trace, or only each
     row's speed, or neither; see :func:`run_numpy`."""
     return RUNNERS[executor](method, vehicle, driver, schedule, keep_trace, keep_speeds)
-
-
-def kernel_is_compiled() -> bool:
-    """Whether the compiled kernel is in numba's cache for this model source already (a public
-    check: the cache folder, named by the model's source hash, holds numba's index files)."""
-    from evcli.engine.kernel_cache import kernel_cache_dir
-
-    folder = kernel_cache_dir()
-    return folder.is_dir() and any(folder.rglob("*.nbi"))

@@ -8,10 +8,13 @@ any equation compiles afresh instead of running a stale kernel.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import hashlib
 import os
 import sys
+import threading
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 # every source the kernels compile, relative to the package
@@ -76,3 +79,30 @@ def kernel_cache_dir() -> Path:
         os.environ.get("XDG_CACHE_HOME") or os.path.expanduser("~/.cache"), "evsim"
     )
     return Path(base) / "numba" / model_source_hash()
+
+
+@contextlib.contextmanager
+def note_before_compiling(say: Callable[[], None]) -> Iterator[None]:
+    """Within the context, ``say()`` once, just before numba first compiles anything: numba
+    broadcasts its ``numba:compile`` event only for what is not in its cache (numba's event API),
+    so a kernel loaded from the cache says nothing, and every path that compiles (a run, a sweep,
+    the J2951 rating, a kind's first use) says it before it starts."""
+    from numba.core import event
+
+    said = threading.Event()  # the kernels may compile in the threads that share out a sweep
+
+    class _Note(event.Listener):
+        def on_start(self, _event) -> None:
+            if not said.is_set():
+                said.set()
+                say()
+
+        def on_end(self, _event) -> None:
+            pass
+
+    listener = _Note()
+    event.register("numba:compile", listener)
+    try:
+        yield
+    finally:
+        event.unregister("numba:compile", listener)

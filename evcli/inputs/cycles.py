@@ -254,6 +254,8 @@ def check_grid_steps(name: str, duration_s: float, time_step_s: float) -> float:
             f"{MAX_GRID_STEPS:,} a cycle (raise simulation.time_step_s or shorten the cycle)"
         )
     return wanted
+
+
 MAX_CYCLE_BYTES = 256_000_000  # a day of 10 Hz logging is ~14 MB; more is not a drive cycle
 
 
