@@ -350,3 +350,26 @@ def test_a_boolean_for_a_number_says_what_it_got_once(tmp_path):
     with pytest.raises(evcli.EvsimError) as raised:
         evcli.load_spec("focus").with_values({"body.mass_kg": True})
     assert str(raised.value).count("(got True)") == 1
+
+
+@pytest.mark.parametrize("fmt", ["%.7g", ["%d", "%.10g", "%.10g", "%.3f"]])
+def test_csv_numbers_are_savetxt_s_text_with_every_undefined_cell_blank(fmt):
+    """The block formatter writes numpy's savetxt text, cell for cell, with a blank wherever the
+    value is not finite: in the first, the last and adjacent cells, in every row."""
+    import io
+    import re
+
+    from evcli.outputs.run_report import csv_numbers
+
+    rng = np.random.default_rng(3)
+    numbers = rng.normal(size=(40, 4)) * 10.0 ** rng.integers(-8, 9, size=(40, 4))
+    numbers[:, 0] = np.round(numbers[:, 0])  # an integer column (for %d)
+    undefined = rng.random((40, 4)) < 0.3
+    undefined[:, 0] = False if isinstance(fmt, list) else undefined[:, 0]  # %d columns are never undefined
+    numbers[undefined] = rng.choice([np.nan, np.inf, -np.inf], size=int(undefined.sum()))
+    expected = io.StringIO()
+    np.savetxt(expected, numbers, fmt=fmt, delimiter=",")
+    cells = [line.split(",") for line in expected.getvalue().splitlines()]
+    blanked = [["" if re.fullmatch(r"-?(nan|inf)", cell) else cell for cell in row] for row in cells]
+    assert csv_numbers(numbers, fmt).splitlines() == [",".join(row) for row in blanked]
+    assert sum(cell == "" for row in blanked for cell in row) == undefined.sum() > 0

@@ -5,7 +5,6 @@ from __future__ import annotations
 import io
 import json
 import math
-import re
 from functools import partial
 
 import numpy as np
@@ -107,17 +106,24 @@ def json_number(value: float):
     return float(value) if math.isfinite(value) else None
 
 
-CSV_ROWS_PER_BLOCK = 50_000  # a long trace is formatted block by block: memory stays bounded
-_UNDEFINED_CELL = re.compile(r"(?<=^)[-+]?(?:nan|inf)(?=,|$)|(?<=,)[-+]?(?:nan|inf)(?=,|$)", re.MULTILINE)
+CSV_ROWS_PER_BLOCK = 10_000  # a long trace is formatted block by block: memory stays bounded (~10 MB a block)
+UNDEFINED_TOKENS = ("-inf", "inf", "nan")  # what %g writes for a value that is not finite
 
 
 def csv_numbers(numbers: np.ndarray, fmt) -> str:
-    """Rows of numbers as CSV lines (``fmt`` as numpy's savetxt takes it), a value that is not
-    finite (undefined, or beyond a float) as a blank cell: evsim never writes NaN or inf."""
-    body = io.StringIO()
-    np.savetxt(body, numbers, fmt=fmt, delimiter=",")
-    text = body.getvalue()
-    return text if np.all(np.isfinite(numbers)) else _UNDEFINED_CELL.sub("", text)
+    """Rows of numbers as CSV lines (``fmt`` one printf format for every column, or one a column,
+    as numpy's savetxt takes them, with the same text), a value that is not finite (undefined,
+    or beyond a float) as a blank cell: evsim never writes NaN or inf. The whole block is
+    formatted by one ``%`` of a row format repeated, not row by row (half savetxt's time)."""
+    formats = [fmt] * numbers.shape[1] if isinstance(fmt, str) else list(fmt)
+    row = ",".join(formats) + "\n"
+    text = (row * numbers.shape[0]) % tuple(numbers.ravel().tolist())
+    if np.all(np.isfinite(numbers)):
+        return text
+    text = "\n" + text  # every cell now follows a comma or a newline
+    for token in UNDEFINED_TOKENS:  # a whole cell: %g writes nothing else that starts so
+        text = text.replace("," + token, ",").replace("\n" + token, "\n")
+    return text[1:]
 
 
 def write_trace_csv(columns: dict[str, np.ndarray], file) -> None:
