@@ -26,8 +26,6 @@ from evcli.errors import EvsimError, SweepError
 from evcli.inputs import resources, tracks
 from evcli.inputs.cycles import ALIASES, bundled_cycle_names, resolve_cycle
 from evcli.inputs.spec import flatten_spec, load_spec, plausibility_warnings, read_yaml, spec_from_mapping
-from evcli.outputs.batch_report import batch_files, summary_table, write_batch
-from evcli.outputs.diff import diff_json, diff_markdown, diff_results, load_results
 from evcli.outputs.folders import (
     Outcome,
     check_import_target,
@@ -38,25 +36,11 @@ from evcli.outputs.folders import (
     write_files,
     write_folder,
 )
-from evcli.outputs.label_report import label_folder_files, label_markdown
-from evcli.outputs.range_report import range_folder_files
 from evcli.outputs.run_report import fmt_figure, run_folder_files
-from evcli.outputs.sweep_report import PARQUET_FROM_VARIANTS, TABLE_FORMATS, table_format_for, write_sweep
-from evcli.studies.batch import DEFAULT_CYCLES, plan_batch, simulate_batch
+from evcli.outputs.sweep_report import PARQUET_FROM_VARIANTS, TABLE_FORMATS
+from evcli.studies.batch import DEFAULT_CYCLES
 from evcli.studies.dispatch import STUDY_EXECUTORS, InProcess, dispatch_for
-from evcli.studies.label import label_of
-from evcli.studies.range import cycle_sequence, fully_charged, range_test
 from evcli.studies.run import check_driver_steps, run_vehicle
-from evcli.studies.sweep import (
-    is_sweep,
-    make_plan,
-    part_count,
-    plan_from_file,
-    sweep_parts,
-    sweep_variants,
-    trace_size_estimate_mb,
-    variant_count,
-)
 
 INTERNAL_ERROR = 3  # exit code of a bug in evsim: never 1, which CI reads as an invalid vehicle
 PRINT_FAILED = 4  # exit code when the results were written whole but printing about them failed
@@ -306,6 +290,10 @@ def range_command(
     cycle (forward: out of the EPA speed band for 2 s or more; backward: a shortfall of 2 s or
     more), whichever comes first. Default folder: outputs/<config>-range-<cycle>.
     """
+    # this command's own modules, imported when it runs (not on every evsim command)
+    from evcli.outputs.range_report import range_folder_files
+    from evcli.studies.range import cycle_sequence, fully_charged, range_test
+
     try:
         config_path = resources.config_path(config)
         spec = load_spec(config_path)
@@ -361,6 +349,10 @@ def label(
     Exit code 0 when every run behind the label is valid, 1 when one is not (unless
     --allow-invalid), 2 on bad input.
     """
+    # this command's own modules, imported when it runs (not on every evsim command)
+    from evcli.outputs.label_report import label_folder_files, label_markdown
+    from evcli.studies.label import label_of
+
     try:
         config_path = resources.config_path(config)
         spec = load_spec(config_path)
@@ -416,6 +408,10 @@ def batch(
     meanwhile. Exit 1 if some run is not a valid cycle result (unless --allow-invalid), 2 on bad
     input.
     """
+    # this command's own modules, imported when it runs (not on every evsim command)
+    from evcli.outputs.batch_report import batch_files, summary_table, write_batch
+    from evcli.studies.batch import plan_batch, simulate_batch
+
     methods = method.engines
     names = [name.strip() for name in cycles.split(",") if name.strip()]
     try:
@@ -525,6 +521,19 @@ def sweep(
     PATH is a numeric field by its dotted path, as 'evsim validate' prints it. Invalid variants are
     listed (index, values, reason) and not simulated; the others run. Exit 2 on bad input.
     """
+    # this command's own modules, imported when it runs (not on every evsim command)
+    from evcli.outputs.sweep_report import table_format_for, write_sweep
+    from evcli.studies.sweep import (
+        is_sweep,
+        make_plan,
+        part_count,
+        plan_from_file,
+        sweep_parts,
+        sweep_variants,
+        trace_size_estimate_mb,
+        variant_count,
+    )
+
     methods = method.engines
     try:
         config_path = resources.config_path(target)
@@ -613,6 +622,9 @@ def diff(
     Exit 0 if all are within tolerance, 1 if any is beyond or a run is on one side only, 2 on
     bad input.
     """
+    # this command's own modules, imported when it runs (not on every evsim command)
+    from evcli.outputs.diff import diff_json, diff_markdown, diff_results, load_results
+
     try:
         result = diff_results(load_results(a), load_results(b), rtol, atol, metric)
     except EvsimError as exc:
