@@ -8,11 +8,12 @@ asserts nothing.
 Figures (Focus on UDDS):
 - the engine call for one vehicle, backward and forward at the config's 0.1 s, with traces kept
   (as `evsim run` calls it), for each executor;
-- whole processes, the median of several runs with their peak memory: `evsim run
-  configs/focus.yaml --cycle udds`, with and without its figures; a 10,000-variant forward sweep and a
-  100,000-variant backward sweep (mass x drag x capacity, summaries only, no figures);
+- whole processes, the median of several runs with their peak memory, the trees taken in turn
+  run by run: `evsim run configs/focus.yaml --cycle udds`, with and without its figures; a
+  10,000-variant forward sweep and a 100,000-variant backward sweep (mass x drag x capacity,
+  summaries only, no figures);
 - the first `evsim run` and the first sweep after an install (an empty kernel cache), which
-  compile the kernels.
+  compile the kernels, each tree in turn.
 
 An earlier commit is checked out into a temporary git worktree and run from there with the
 same Python and packages (its numba cache is warmed first).
@@ -91,36 +92,56 @@ def measured(tree: Path, args: list[str], env: dict) -> tuple[float, float]:
     return float(wall_s), float(peak_kb) / 1024
 
 
-def median_of(runs: int, tree: Path, args: list[str], env: dict) -> str:
-    """'median s (min-max), peak MiB' over ``runs`` runs after one warm-up."""
-    measured(tree, args, env)
-    times, peaks = zip(*(measured(tree, args, env) for _ in range(runs)), strict=True)
-    return f"{statistics.median(times):6.2f} s ({min(times):.2f}-{max(times):.2f}), {max(peaks):5.0f} MiB"
+def alternated(runs: int, trees: list[tuple[str, Path]], args: list[str], env_of) -> dict[str, str]:
+    """'median s (min-max), peak MiB' of ``runs`` runs of each tree, the trees taken in turn (A B A
+    B ...) after one warm-up each, so that a drift of the machine's speed falls on both alike.
+    ``env_of(label)`` is each tree's environment."""
+    for label, tree in trees:
+        measured(tree, args, env_of(label))
+    times: dict[str, list[float]] = {label: [] for label, _ in trees}
+    peaks: dict[str, list[float]] = {label: [] for label, _ in trees}
+    for _ in range(runs):
+        for label, tree in trees:
+            wall_s, peak_mib = measured(tree, args, env_of(label))
+            times[label].append(wall_s)
+            peaks[label].append(peak_mib)
+    return {
+        label: f"{statistics.median(t):6.2f} s ({min(t):.2f}-{max(t):.2f}), {max(peaks[label]):5.0f} MiB"
+        for label, t in times.items()
+    }
 
 
-def whole_processes(label: str, tree: Path, runs: int, forward_count: int, backward_count: int, tmp: str) -> None:
-    env = dict(os.environ)
-    out = ["--out", f"{tmp}/{label}", "--force", "--quiet", "--no-plots"]
+def whole_processes(trees: list[tuple[str, Path]], runs: int, forward_count: int, backward_count: int,
+                    tmp: str) -> None:  # fmt: skip
+    out = ["--out", f"{tmp}/out", "--force", "--quiet", "--no-plots"]
     run = ["run", "configs/focus.yaml", "--cycle", "udds", *out]
-    print(f"{label:8s} evsim run configs/focus.yaml --cycle udds --no-plots: {median_of(runs, tree, run, env)}")
     drawn = run[: run.index("--no-plots")] + run[run.index("--no-plots") + 1 :]
-    print(f"{label:8s} evsim run configs/focus.yaml --cycle udds (figures): {median_of(runs, tree, drawn, env)}")
+    commands = {"evsim run configs/focus.yaml --cycle udds --no-plots:": run,
+                "evsim run configs/focus.yaml --cycle udds (figures):  ": drawn}  # fmt: skip
     for method, count in (("forward", forward_count), ("backward", backward_count)):
         varies = [x for v in grid_for(count) for x in ("--vary", v)]
         sweep = ["sweep", "configs/focus.yaml", "--cycle", "udds", "--method", method, *varies, *out]
-        print(f"{label:8s} {method:8s} sweep, {count:,} variants:            {median_of(runs, tree, sweep, env)}")
+        commands[f"{method:8s} sweep, {count:,} variants:             "] = sweep
+    for title, args in commands.items():
+        for label, figure in alternated(runs, trees, args, lambda label: dict(os.environ)).items():
+            print(f"{label:8s} {title} {figure}")
 
 
-def first_runs(tree: Path, tmp: str) -> None:
+def first_runs(trees: list[tuple[str, Path]], tmp: str) -> None:
     """`evsim run`, and a sweep of both methods, each with an empty kernel cache (as after an
-    install): each compiles the kernels it needs (one per method; a run's keep traces)."""
+    install), each tree in turn: each compiles the kernels it needs."""
     out = ["--out", f"{tmp}/first", "--force", "--quiet", "--no-plots"]
-    run = ["run", "configs/focus.yaml", "--cycle", "udds", *out]
-    run_s, _ = measured(tree, run, {**os.environ, "EVSIM_CACHE_DIR": f"{tmp}/fresh-cache-run"})
-    sweep = ["sweep", "configs/focus.yaml", "--cycle", "udds", "--vary", "body.mass_kg=1500:1900:100", *out]
-    sweep_s, _ = measured(tree, sweep, {**os.environ, "EVSIM_CACHE_DIR": f"{tmp}/fresh-cache-sweep"})
-    print(f"first evsim run after an install (compiles its kernels):           {run_s:6.2f} s")
-    print(f"first sweep of both methods after an install (compiles its kernels): {sweep_s:6.2f} s")
+    commands = {
+        "first evsim run after an install (compiles its kernels):            ":
+            ["run", "configs/focus.yaml", "--cycle", "udds", *out],
+        "first sweep of both methods after an install (compiles its kernels):":
+            ["sweep", "configs/focus.yaml", "--cycle", "udds", "--vary", "body.mass_kg=1500:1900:100", *out],
+    }  # fmt: skip
+    for title, args in commands.items():
+        for label, tree in trees:
+            with tempfile.TemporaryDirectory(dir=tmp) as cache:
+                wall_s, _ = measured(tree, args, {**os.environ, "EVSIM_CACHE_DIR": cache})
+            print(f"{label:8s} {title} {wall_s:6.2f} s")
 
 
 def engine_calls(label: str, tree: Path, repeats: int) -> None:
@@ -153,9 +174,8 @@ def main() -> None:
         try:
             for label, tree in trees:
                 engine_calls(label, tree, 3 if args.quick else 10)
-            for label, tree in trees:
-                whole_processes(label, tree, runs, forward_count, backward_count, tmp)
-            first_runs(REPO, tmp)
+            whole_processes(trees, runs, forward_count, backward_count, tmp)
+            first_runs(trees, tmp)
         finally:
             if args.against:
                 subprocess.run(["git", "worktree", "remove", "--force", str(earlier)], cwd=REPO, check=False)
