@@ -141,3 +141,20 @@ def test_every_bundled_config_drives_within_one_percent_of_backward(config):
     # and the premise: with the feed-forward every config follows every bundled cycle (the tuning
     # table of docs/drive-quality.md, "cannot follow: none"), so no cycle was passed over
     assert followed == len(bundled_cycle_names())
+
+
+def test_the_rating_resamples_as_numpy_s_interp_does_bit_for_bit():
+    """A trace off the 10 Hz grid is resampled by drive_quality.resampled (numba's own np.interp
+    took most of the rating kernel's compile): numpy's np.interp's numbers exactly, from Python
+    and compiled, for grid points before, on, between and after the samples."""
+    import numba
+
+    from evcli.engine.drive_quality import resampled
+
+    rng = np.random.default_rng(11)
+    time_s = np.cumsum(rng.uniform(0.05, 2.0, 300))
+    values = rng.uniform(0.0, 30.0, 300)
+    new_s = np.sort(np.concatenate([rng.uniform(time_s[0] - 5, time_s[-1] + 5, 2000), time_s[::7]]))
+    expected = np.interp(new_s, time_s, values)
+    assert np.array_equal(resampled(new_s, time_s, values), expected)
+    assert np.array_equal(numba.njit(lambda n, t, v: resampled(n, t, v))(new_s, time_s, values), expected)

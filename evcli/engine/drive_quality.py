@@ -101,6 +101,34 @@ def _j2951_acceleration_mps2(speed_mps, i, n):
     return (speed_mps[after] - speed_mps[before]) / ((after - before) * J2951_STEP_S)
 
 
+@register_jitable
+def resampled(new_s, time_s, values):
+    """``values`` (at the rising times ``time_s``) at the rising times ``new_s``: linear between
+    two samples, held beyond the ends. numpy's ``np.interp``, its formula term for term (the same
+    numbers), as a merge of two rising sequences: numba's own ``np.interp`` took most of the
+    rating kernel's compile."""
+    out = np.empty(new_s.shape[0])
+    last = time_s.shape[0] - 1
+    j = 0
+    for k in range(new_s.shape[0]):
+        x = new_s[k]
+        if x <= time_s[0]:
+            out[k] = values[0]
+        elif x >= time_s[last]:
+            out[k] = values[last]
+        else:
+            while time_s[j + 1] <= x:  # time_s[j] <= x < time_s[j + 1]
+                j += 1
+            slope = (values[j + 1] - values[j]) / (time_s[j + 1] - time_s[j])
+            y = slope * (x - time_s[j]) + values[j]
+            if np.isnan(y):  # numpy's fallbacks: from the other end, then a flat interval
+                y = slope * (x - time_s[j + 1]) + values[j + 1]
+                if np.isnan(y) and values[j] == values[j + 1]:
+                    y = values[j]
+            out[k] = y
+    return out
+
+
 def _rate_traces(index, out, grid_s, time_s, driven_mps, target_mps, rows, on_grid, f0_n, f1_n_per_mps,
                  f2_n_per_mps2, etw_kg):  # fmt: skip
     """Traces ``index`` of ``driven_mps`` over their first ``rows`` rows (on ``time_s``), each
@@ -109,7 +137,7 @@ def _rate_traces(index, out, grid_s, time_s, driven_mps, target_mps, rows, on_gr
     schedule's four with the same road load, the mean squared speed difference)."""
     for m in range(index.shape[0]):
         i = index[m]
-        trace = driven_mps[i, :rows] if on_grid else np.interp(grid_s, time_s[:rows], driven_mps[i, :rows])
+        trace = driven_mps[i, :rows] if on_grid else resampled(grid_s, time_s[:rows], driven_mps[i, :rows])
         driven = j2951_smoothed(trace)
         d = j2951_terms(driven, f0_n[i], f1_n_per_mps[i], f2_n_per_mps2[i], etw_kg[i])
         t = j2951_terms(target_mps, f0_n[i], f1_n_per_mps[i], f2_n_per_mps2[i], etw_kg[i])
