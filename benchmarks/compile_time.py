@@ -1,5 +1,5 @@
 """What a first `evsim run` compiles, and how long each takes: the Focus over UDDS with both
-methods and its J2951 ratings, in an empty kernel cache (a temporary EVSIM_CACHE_DIR), timed by
+methods and its J2951 ratings (the report's), in an empty kernel cache (a temporary EVSIM_CACHE_DIR), timed by
 numba's own compile events (numba broadcasts ``numba:compile`` only for what is not in its cache).
 Prints figures, asserts nothing.
 
@@ -48,7 +48,8 @@ def main() -> None:
 
         event.register("numba:compile", Timer())
         started = time.perf_counter()
-        run_vehicle(load_spec(REPO / "configs" / "focus.yaml"), "focus", resolve_cycle("udds"))
+        outcome = run_vehicle(load_spec(REPO / "configs" / "focus.yaml"), "focus", resolve_cycle("udds"))
+        _ = outcome.j2951  # the ratings the report shows, worked out when first asked for
         total_s = time.perf_counter() - started
     print(f"a first evsim run's kernels (Focus, UDDS), empty cache, {time.strftime('%Y-%m-%d')}:")
     for name, seconds, functions in kernels:
