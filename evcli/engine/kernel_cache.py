@@ -89,12 +89,13 @@ def note_before_compiling(say: Callable[[], None]) -> Iterator[None]:
     the J2951 rating, a kind's first use) says it before it starts."""
     from numba.core import event
 
-    said = threading.Event()  # the kernels may compile in the threads that share out a sweep
+    lock, said = threading.Lock(), [False]  # the kernels may compile in the threads that share out a sweep
 
     class _Note(event.Listener):
         def on_start(self, _event) -> None:
-            if not said.is_set():
-                said.set()
+            with lock:
+                first, said[0] = not said[0], True
+            if first:
                 say()
 
         def on_end(self, _event) -> None:
