@@ -100,6 +100,16 @@ class PhysicalRoadLoadSpec(SpecModel):
     rolling_resistance_coefficient: NonNegative = Field(le=0.1, description="Rolling resistance C_r (Table 1)")
     air_density_kg_m3: Positive = Field(le=2.0, description="Air density rho (not in the paper)")
 
+    # what the trace's aero and rolling columns (and the ledger's work rows) hold for this kind
+    TRACE_TERMS: ClassVar[tuple[str, str]] = ("aerodynamic drag", "rolling resistance")
+
+    def report_rows(self, records) -> list[tuple[str, str]]:
+        """The report's rows of this road load (``records``: its SI record, ``physics.components``)."""
+        return [
+            ("C_d x A", f"{self.drag_coefficient:g} x {self.frontal_area_m2:g} m^2"),
+            ("Rolling resistance C_r", f"{self.rolling_resistance_coefficient:g}"),
+        ]
+
 
 COASTDOWN_SETS = {  # the coefficients of a coast-down road load, in SI or in the documents' units
     "SI": ("a_n", "b_n_per_mps", "c_n_per_mps2"),
@@ -124,6 +134,19 @@ class CoastdownRoadLoadSpec(SpecModel):
     a_lbf: OptionalNumber = Field(default=None, ge=0, le=1_000, description="Coast-down A [lbf], as EPA lists it")
     b_lbf_per_mph: OptionalNumber = Field(default=None, ge=-10, le=10, description="Coast-down B [lbf/mph]")
     c_lbf_per_mph2: OptionalNumber = Field(default=None, gt=0, le=1, description="Coast-down C [lbf/mph^2]")
+
+    TRACE_TERMS: ClassVar[tuple[str, str]] = ("coast-down C v^2", "coast-down A + B v")
+
+    def report_rows(self, records) -> list[tuple[str, str]]:
+        """The report's row of this road load, in SI whichever units the config gave (``records``)."""
+        return [
+            (
+                "Road load (coast-down)",
+                f"A = {records.a_n[0]:.4g} N, B = {records.b_n_per_mps[0]:.4g} N/(m/s), "
+                f"C = {records.c_n_per_mps2[0]:.4g} N/(m/s)^2; it holds the drivetrain's drag at zero torque, so the "
+                "motor's loss counts above its zero-torque loss",
+            )
+        ]
 
     @model_validator(mode="after")
     def _one_set(self):
@@ -374,6 +397,10 @@ class InternalResistanceBatterySpec(SpecModel):
     soc_min_pct: Percent = Field(description="Bottom of the usable SOC window (paper: kept above 20 %)")
     soc_max_pct: Percent = Field(description="Top of the usable SOC window; no charging above it (not in the paper)")
 
+    def report_text(self) -> str:
+        """The report's line of this battery."""
+        return f"{self.capacity_kwh:g} kWh, {self.open_circuit_voltage_v:g} V, {self.internal_resistance_ohm:g} ohm"
+
     @model_validator(mode="after")
     def _window(self):
         _check_soc_window(self)
@@ -413,6 +440,18 @@ class SocTableBatterySpec(SpecModel):
     soc_min_pct: Percent = Field(description="Bottom of the usable SOC window")
     soc_max_pct: Percent = Field(description="Top of the usable SOC window; no charging above it")
 
+    def report_text(self) -> str:
+        """The report's line of this battery: its tables' ranges."""
+        voc, discharging, charging = (
+            self.open_circuit_voltage_v,
+            self.discharge_resistance_ohm,
+            self.charge_resistance_ohm,
+        )
+        return (
+            f"{self.capacity_ah:g} A h; V_oc {min(voc):g}-{max(voc):g} V, R {min(discharging):g}-{max(discharging):g} "
+            f"ohm discharging, {min(charging):g}-{max(charging):g} ohm charging, over SOC ({self.kind})"
+        )
+
     @model_validator(mode="after")
     def _tables(self):
         if self.soc_pct[0] != 0 or self.soc_pct[-1] != 100:
@@ -449,6 +488,10 @@ class HvacSpec(SpecModel):
     max_power_w: Positive = Field(le=15_000, description="Largest electrical power the HVAC draws")
 
 
+def _feedforward_text(driver) -> str:
+    return f"feed-forward {'on' if driver.feedforward else 'off'}"
+
+
 class PidDriverSpec(SpecModel):
     """PID on the speed error to one pedal command in [-1, 1], paper eq. (1), with anti-windup."""
 
@@ -457,6 +500,10 @@ class PidDriverSpec(SpecModel):
     ki_per_m: NonNegative = Field(le=100, description="Integral gain [pedal per m of integrated speed error]")
     kd_s_per_m: NonNegative = Field(le=100, description="Derivative gain [pedal per m/s^2 of error rate]")
     feedforward: StrictBool = Field(description="Add the pedal that the cycle's own demand needs (anticipation)")
+
+    def report_text(self, gains) -> str:
+        """The report's line of this driver (``gains``: its record, the PID's gains as given)."""
+        return f"PID kp {self.kp_per_mps:g}, ki {self.ki_per_m:g}, kd {self.kd_s_per_m:g}, {_feedforward_text(self)}"
 
 
 class LqrDriverSpec(SpecModel):
@@ -472,6 +519,15 @@ class LqrDriverSpec(SpecModel):
         le=1e6, description="R on the squared pedal command [1/(pedal fraction)^2]"
     )
     feedforward: StrictBool = Field(description="Add the pedal that the cycle's own demand needs (anticipation)")
+
+    def report_text(self, gains) -> str:
+        """The report's line of this driver: its weights and the gains designed from them (``gains``:
+        the driver's record)."""
+        return (
+            f"LQR (Q error {self.error_weight_per_mps2:g}, Q integral {self.integral_weight_per_m2:g}, "
+            f"R {self.pedal_weight_per_frac2:g}): kp {float(gains.kp_per_mps[0]):.4g}, "
+            f"ki {float(gains.ki_per_m[0]):.4g}, {_feedforward_text(self)}"
+        )
 
 
 class ConstantChargerSpec(SpecModel):

@@ -253,75 +253,25 @@ def markdown_table(rows, headers) -> list[str]:
     return [tabulate(rows, headers=headers, tablefmt="github", disable_numparse=True), ""]
 
 
-# what the trace's aero and rolling columns hold, by road-load kind
-ROAD_LOAD_TERMS = {
-    "physical": ("aerodynamic drag", "rolling resistance"),
-    "coastdown": ("coast-down C v^2", "coast-down A + B v"),
-}
-
-
-def _road_load_rows(spec, vehicle) -> list[tuple[str, str]]:
-    """The report's rows of a spec's road load (``vehicle``: its records, in SI whichever units
-    the config gave)."""
-    if spec.road_load.kind == "coastdown":
-        r = vehicle.road_load
-        return [
-            (
-                "Road load (coast-down)",
-                f"A = {r.a_n[0]:.4g} N, B = {r.b_n_per_mps[0]:.4g} N/(m/s), C = {r.c_n_per_mps2[0]:.4g} N/(m/s)^2; "
-                "it holds the drivetrain's drag at zero torque, so the motor's loss counts above its zero-torque loss",
-            )
-        ]
-    r = spec.road_load
-    return [
-        ("C_d x A", f"{r.drag_coefficient:g} x {r.frontal_area_m2:g} m^2"),
-        ("Rolling resistance C_r", f"{r.rolling_resistance_coefficient:g}"),
-    ]
-
-
-def _battery_text(b) -> str:
-    if b.kind == "soc_table":
-        return (
-            f"{b.capacity_ah:g} A h; V_oc {min(b.open_circuit_voltage_v):g}-{max(b.open_circuit_voltage_v):g} V, "
-            f"R {min(b.discharge_resistance_ohm):g}-{max(b.discharge_resistance_ohm):g} ohm discharging, "
-            f"{min(b.charge_resistance_ohm):g}-{max(b.charge_resistance_ohm):g} ohm charging, over SOC ({b.kind})"
-        )
-    return f"{b.capacity_kwh:g} kWh, {b.open_circuit_voltage_v:g} V, {b.internal_resistance_ohm:g} ohm"
-
-
 def _vehicle_section(outcome: RunOutcome) -> list[str]:
     s = outcome.spec
     vehicle, driver, _ = assemble([s])
     peak_torque_nm, peak_power_w = motor_peaks(vehicle.motor)
     rows = [
         ("Mass", f"{s.body.mass_kg:g} kg"),
-        *_road_load_rows(s, vehicle),
+        *s.road_load.report_rows(vehicle.road_load),
         ("Tyre radius", f"{s.wheels.radius_m:g} m"),
         ("Gear ratio, efficiency", f"{s.transmission.gear_ratio:g}, {s.transmission.efficiency_pct:g} %"),
         ("Motor", f"{peak_torque_nm:.4g} N m, {peak_power_w / units.W_PER_KW:.4g} kW ({s.motor.kind})"),
-        ("Battery", _battery_text(s.battery)),
+        ("Battery", s.battery.report_text()),
         (
             "SOC start / window",
             f"{s.battery.initial_soc_pct:g} % / {s.battery.soc_min_pct:g}-{s.battery.soc_max_pct:g} %",
         ),
         ("Auxiliary load", _aux_text(s, vehicle)),
-        ("Driver", _driver_text(s, driver)),
+        ("Driver", s.driver.report_text(driver)),
     ]
     return ["## Vehicle", "", *markdown_table(rows, ["", ""])]
-
-
-def _driver_text(spec, gains) -> str:
-    """The driver as configured; an LQR's weights and the gains designed from them (``gains``:
-    the driver's record)."""
-    d = spec.driver
-    feedforward = f"feed-forward {'on' if d.feedforward else 'off'}"
-    if d.kind == "pid":
-        return f"PID kp {d.kp_per_mps:g}, ki {d.ki_per_m:g}, kd {d.kd_s_per_m:g}, {feedforward}"
-    return (
-        f"LQR (Q error {d.error_weight_per_mps2:g}, Q integral {d.integral_weight_per_m2:g}, "
-        f"R {d.pedal_weight_per_frac2:g}): kp {float(gains.kp_per_mps[0]):.4g}, "
-        f"ki {float(gains.ki_per_m[0]):.4g}, {feedforward}"
-    )
 
 
 def _aux_text(spec, vehicle) -> str:
@@ -495,7 +445,7 @@ def _ledger_section(outcome: RunOutcome, methods: list[str]) -> list[str]:
         ]
     )
     mech = []
-    aero, rolling = ROAD_LOAD_TERMS[outcome.spec.road_load.kind]
+    aero, rolling = outcome.spec.road_load.TRACE_TERMS
     for key, label in [
         ("kinetic_change_kwh", "Kinetic energy change"),
         ("aero_work_kwh", f"+ {aero} work"),
