@@ -92,7 +92,7 @@ def main() -> None:
             walls.append(time.perf_counter() - started)
             import_s, numba_imported = done.stdout.split()
             imports.append(float(import_s))
-        results = pickle.loads(Path(folder, "inputs.pkl").with_name("results.pkl").read_bytes())
+        results = pickle.loads(Path(folder, "results.pkl").read_bytes())
     print(f"AOT prototype (numba.pycc), Python {sys.version.split()[0]}, {time.strftime('%Y-%m-%d')}")
     print(f"  build of the two kernels:                          {build_s:6.1f} s, {size_mb:.1f} MB")
     print(f"  fresh process: import numpy + the extension:        {statistics.median(imports):6.3f} s "

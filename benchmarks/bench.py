@@ -92,17 +92,17 @@ def measured(tree: Path, args: list[str], env: dict) -> tuple[float, float]:
     return float(wall_s), float(peak_kb) / 1024
 
 
-def alternated(runs: int, trees: list[tuple[str, Path]], args: list[str], env_of) -> dict[str, str]:
+def alternated(runs: int, trees: list[tuple[str, Path]], args: list[str]) -> dict[str, str]:
     """'median s (min-max), peak MiB' of ``runs`` runs of each tree, the trees taken in turn (A B A
-    B ...) after one warm-up each, so that a drift of the machine's speed falls on both alike.
-    ``env_of(label)`` is each tree's environment."""
-    for label, tree in trees:
-        measured(tree, args, env_of(label))
+    B ...) after one warm-up each, so that a drift of the machine's speed falls on both alike."""
+    env = dict(os.environ)
+    for _, tree in trees:
+        measured(tree, args, env)
     times: dict[str, list[float]] = {label: [] for label, _ in trees}
     peaks: dict[str, list[float]] = {label: [] for label, _ in trees}
     for _ in range(runs):
         for label, tree in trees:
-            wall_s, peak_mib = measured(tree, args, env_of(label))
+            wall_s, peak_mib = measured(tree, args, env)
             times[label].append(wall_s)
             peaks[label].append(peak_mib)
     return {
@@ -123,7 +123,7 @@ def whole_processes(trees: list[tuple[str, Path]], runs: int, forward_count: int
         sweep = ["sweep", "configs/focus.yaml", "--cycle", "udds", "--method", method, *varies, *out]
         commands[f"{method:8s} sweep, {count:,} variants:             "] = sweep
     for title, args in commands.items():
-        for label, figure in alternated(runs, trees, args, lambda label: dict(os.environ)).items():
+        for label, figure in alternated(runs, trees, args).items():
             print(f"{label:8s} {title} {figure}")
 
 

@@ -145,9 +145,9 @@ def test_bad_cycle_files_say_what_is_wrong(tmp_path, text, expected):
 
 def test_a_10_hz_log_runs_on_its_own_samples_and_its_trace_is_written_in_blocks(tmp_path, monkeypatch):
     """An hour at 10 Hz (36,001 samples, UDDS over and over): the backward engine works on the
-    samples as given, and the trace, formatted block by block to bound its memory (50,000 rows a
-    block; 3,000 here, so that the hour crosses twelve seams), has every sample once, in order.
-    A day (864,001 samples) is the same code at 24 times the work."""
+    samples as given, and the trace, formatted block by block to bound its memory
+    (CSV_ROWS_PER_BLOCK rows a block; 3,000 here, so that the hour crosses twelve seams), has
+    every sample once, in order. A day (864,001 samples) is the same code at 24 times the work."""
     from evcli.outputs import run_report
 
     monkeypatch.setattr(run_report, "CSV_ROWS_PER_BLOCK", 3_000)
