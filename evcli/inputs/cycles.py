@@ -6,6 +6,8 @@ start), exactly one speed column of ``speed_kmh``, ``speed_mps`` or ``speed_mph`
 optionally either ``grade_pct`` (rise over run in percent, positive uphill) or ``elevation_m``
 (the road's height, from which the engines take the grade over each step's distance), and
 optionally ``aux_power_w`` (an auxiliary load that varies, added to the config's constant one).
+A logged drive's cycle (``evsim cycles import`` of a vehicle log) also carries what the car
+measured, ``measured_*`` columns (MEASURED_COLUMNS) the engines ignore and a run compares with.
 A header may also spell the unit out (``time (s)``, ``speed [km/h]``, ``Speed (mph)``,
 ``grade [%]``, ``elevation [m]``, ``aux power [W]``). Lines starting with ``#`` are comments; a
 byte-order mark and CRLF line ends are fine.
@@ -27,7 +29,11 @@ from evcli.inputs.resources import bundled_dir, csv_number, csv_rows, read_text
 
 SPEED_COLUMNS = {"speed_kmh": units.kmh_to_mps, "speed_mps": lambda v: v, "speed_mph": units.mph_to_mps}
 OPTIONAL_COLUMNS = ["grade_pct", "elevation_m", "aux_power_w"]
-KNOWN_COLUMNS = ["time_s", *SPEED_COLUMNS, *OPTIONAL_COLUMNS]
+# what a logged drive measured, at each sample: battery terminal voltage and current (discharge
+# positive), the terminal energy since the start (the log's own integral), SOC and temperatures
+MEASURED_COLUMNS = ["measured_voltage_v", "measured_current_a", "measured_energy_j", "measured_soc_pct",
+                    "measured_ambient_c", "measured_battery_c"]  # fmt: skip
+KNOWN_COLUMNS = ["time_s", *SPEED_COLUMNS, *OPTIONAL_COLUMNS, *MEASURED_COLUMNS]
 ALIASES = {"wltp": "wltc_class3b", "wltc": "wltc_class3b"}
 MAX_ABS_GRADE_PCT = 100.0  # 45 degrees: anything steeper is not a road
 MAX_ABS_ELEVATION_M = 10_000.0  # above Everest or far below the Dead Sea: a unit mix-up or a fault
@@ -42,6 +48,12 @@ COLUMN_RANGES = {  # the optional columns' plausible values (one error line name
     "grade_pct": (-MAX_ABS_GRADE_PCT, MAX_ABS_GRADE_PCT),
     "elevation_m": (-MAX_ABS_ELEVATION_M, MAX_ABS_ELEVATION_M),
     "aux_power_w": (0.0, MAX_AUX_POWER_W),
+    "measured_voltage_v": (0.0, 2_000.0),  # no traction battery holds more
+    "measured_current_a": (-5_000.0, 5_000.0),  # beyond the largest cars' peak currents: a unit mix-up
+    "measured_energy_j": (-1e12, 1e12),  # a 280 MWh trip: no car's
+    "measured_soc_pct": (-10.0, 110.0),  # a BMS may read a little beyond its window
+    "measured_ambient_c": (-80.0, 70.0),  # beyond the coldest and hottest air on record
+    "measured_battery_c": (-80.0, 120.0),
 }
 GAP_NOTE_S = 10.0  # a step longer than this is called a gap in the notes
 
@@ -57,6 +69,7 @@ class DriveCycle:
     notes: tuple[str, ...] = ()  # what the loader repaired or resampled, to be shown to the user
     elevation_m: np.ndarray | None = None  # the road's height, when the cycle gives it (the grade follows)
     aux_power_w: np.ndarray | None = None  # an auxiliary load over the cycle, added to the config's
+    measured: dict[str, np.ndarray] | None = None  # a logged drive's MEASURED_COLUMNS at each sample
 
     @property
     def duration_s(self) -> float:
@@ -80,10 +93,13 @@ class DriveCycle:
 
     def content_hash(self) -> str:
         """SHA-256 of the schedule's numbers (time, speed, grade; elevation and auxiliary load
-        where given), independent of file layout."""
+        where given; a logged drive's measurements by name), independent of file layout."""
         digest = hashlib.sha256()
         arrays = [self.time_s, self.speed_mps, self.grade_frac]
         arrays += [a for a in (self.elevation_m, self.aux_power_w) if a is not None]
+        for name in sorted(self.measured or {}):
+            digest.update(name.encode())
+            arrays.append(self.measured[name])
         for array in arrays:
             digest.update(np.ascontiguousarray(array, dtype="<f8").tobytes())
         return digest.hexdigest()
@@ -290,7 +306,7 @@ def parse_cycle_text(path: Path, text: str, name: str | None = None, hint: bool 
     for line, row in body:
         if len(row) != len(columns):
             raise CycleError(f"{path}: row {line}: expected {len(columns)} values, got {len(row)}")
-    wanted = [c for c in ("time_s", speed_column, *OPTIONAL_COLUMNS) if c in columns]
+    wanted = [c for c in ("time_s", speed_column, *OPTIONAL_COLUMNS, *MEASURED_COLUMNS) if c in columns]
     data = {c: _column_numbers(path, body, c, columns.index(c)) for c in wanted}
     lines = np.array([line for line, _ in body])
     return _checked_cycle(path, name or path.stem, data, lines, speed_column, hint)
@@ -366,6 +382,7 @@ def _checked_cycle(path: Path, name: str, data: dict, lines: np.ndarray, speed_c
         tuple(notes),
         elevation_m=elevation_m,
         aux_power_w=data.get("aux_power_w"),
+        measured={c: data[c] for c in MEASURED_COLUMNS if c in data} or None,
     )
 
 
@@ -463,7 +480,7 @@ def _check_header(path: Path, line: int, columns: list[str]) -> None:
             hint = f"; did you mean '{close[0]}'?" if close else ""
             raise CycleError(
                 f"{path}: row {line}: unknown column '{column}'{hint} (expected time_s, one of "
-                f"{', '.join(SPEED_COLUMNS)}, optional grade_pct or elevation_m, optional aux_power_w)"
+                f"{', '.join(SPEED_COLUMNS)}, optional grade_pct or elevation_m, optional aux_power_w, measured_*)"
             )
     if "time_s" not in columns:
         raise CycleError(f"{path}: row {line}: missing column 'time_s' (header is {','.join(columns)})")

@@ -186,7 +186,7 @@ def _read_gpx(path: Path) -> TrackPoints:
     notes = []
     if any(e is None for e in elevations) and not all(e is None for e in elevations):
         notes.append(f"{path}: {sum(e is None for e in elevations)} point(s) without an elevation: the cycle is flat")
-    return _points(
+    return checked_points(
         str(path),
         time_s,
         (np.array([p.latitude for p in points], dtype=float), np.array([p.longitude for p in points], dtype=float)),
@@ -231,7 +231,7 @@ def _read_log(path: Path) -> TrackPoints:
             data[column][i] = csv_number(path, line, column, row[j], CycleError)
         lines.append(line)
     speed = SPEED_COLUMNS[speeds[0]](data[speeds[0]]) if speeds else None
-    return _points(
+    return checked_points(
         str(path),
         data["time_s"] - data["time_s"][0],
         (data["latitude_deg"], data["longitude_deg"]) if positions else None,
@@ -242,7 +242,7 @@ def _read_log(path: Path) -> TrackPoints:
     )
 
 
-def _points(source, time_s, positions, speed_mps, elevation_m, notes, where) -> TrackPoints:
+def checked_points(source, time_s, positions, speed_mps, elevation_m, notes, where) -> TrackPoints:
     """The points checked (step 1 of the module docstring) and their outliers dropped (step 2)."""
     for name, values in (("time", time_s), ("latitude", None if positions is None else positions[0]),
                          ("longitude", None if positions is None else positions[1]), ("speed", speed_mps),
@@ -490,20 +490,26 @@ def track_to_cycle(points: TrackPoints, name: str, smooth_m: float = SMOOTH_M, s
     )
 
 
-def cycle_csv(imported: ImportedTrack, source: str, target: Path) -> str:
-    """The cycle as a cycle CSV (``time_s,speed_kmh[,elevation_m]``), its provenance in comments,
-    held to the cycle loader's rules as it will be read from ``target``."""
+def cycle_csv(imported, source: str, target: Path) -> str:
+    """The cycle as a cycle CSV (``time_s,speed_kmh`` and, where the cycle has them,
+    ``elevation_m``, ``aux_power_w`` and a logged drive's ``measured_*`` columns), its provenance
+    in comments (``imported.summary_rows()``, an ImportedTrack's or a logged drive's), held to the
+    cycle loader's rules as it will be read from ``target``."""
     c = imported.cycle
     lines = [f"# drive cycle imported by evsim from {source}"]
     lines += [f"# {what}: {value}" for what, value in imported.summary_rows()]
-    lines += [f"# note: {note}" for note in imported.notes]
-    speed_kmh = c.speed_mps * units.KMH_PER_MPS
-    if c.elevation_m is None:
-        lines.append("time_s,speed_kmh")
-        lines += [f"{t:g},{v:.4f}" for t, v in zip(c.time_s, speed_kmh, strict=True)]
-    else:
-        lines.append("time_s,speed_kmh,elevation_m")
-        lines += [f"{t:g},{v:.4f},{h:.3f}" for t, v, h in zip(c.time_s, speed_kmh, c.elevation_m, strict=True)]
+    lines += [f"# note: {note}" for note in c.notes]
+    columns = {"time_s": (c.time_s, "%.10g"), "speed_kmh": (c.speed_mps * units.KMH_PER_MPS, "%.4f")}
+    if c.elevation_m is not None:
+        columns["elevation_m"] = (c.elevation_m, "%.3f")
+    if c.aux_power_w is not None:
+        columns["aux_power_w"] = (c.aux_power_w, "%.1f")
+    for name, values in (c.measured or {}).items():
+        columns[name] = (values, "%.12g")  # the log's own figures, to the last digit that can matter
+    lines.append(",".join(columns))
+    row_format = ",".join(fmt for _, fmt in columns.values())
+    table = np.column_stack([values for values, _ in columns.values()])
+    lines += [row_format % tuple(row) for row in table]
     text = "\n".join(lines) + "\n"
     try:  # what the import writes, --cycle takes: the same checks, before anything is written
         parse_cycle_text(target, text, hint=False)
