@@ -166,6 +166,7 @@ def summary_document(outcome: RunOutcome) -> dict:
         "valid": outcome.valid,
         "problems": outcome.problems,
         "j2951": {"forward": {k: json_number(v) for k, v in j.items()}} if (j := outcome.j2951) else {},
+        "measured": outcome.measured.document() if outcome.measured else {},
         "validity": {
             method: {"valid": outcome.method_valid(method), "problems": outcome.method_problems.get(method, [])}
             for method in outcome.results
@@ -221,6 +222,8 @@ def report_markdown(outcome: RunOutcome, figures: list[str] = ()) -> str:
     lines += _soc_floor_section(outcome, methods)
     if "forward" in outcome.results:
         lines += _tracking_section(outcome)
+    if outcome.measured:
+        lines += _measured_section(outcome.measured, methods)
     lines += _limits_section(outcome, methods) + _ledger_section(outcome, methods)
     if cycle.name == "udds" and is_paper_vehicle(spec):
         lines += _paper_section(outcome, methods)
@@ -406,6 +409,52 @@ def _tracking_section(outcome: RunOutcome) -> list[str]:
         "EER is the change in traction energy per distance (before any regeneration) that the driving alone makes: "
         "the driver's share of the forward - backward difference, not the vehicle's.",
         "",
+    ]
+
+
+def _measured_section(comparison, methods: list[str]) -> list[str]:
+    """What the car measured beside each method: the terminal energy, by speed band, the SOC drop
+    and the terminal voltage (``studies.measured``)."""
+    c = comparison
+    rows = [("terminal energy, kWh", f"{c.measured_kwh:.4f}", *(f"{c.simulated_kwh[m]:.4f}" for m in methods)),
+            ("difference, kWh", "", *(f"{c.difference_kwh(m):+.4f}" for m in methods)),
+            ("difference, %", "", *(fmt_figure(c.difference_pct(m), 2) for m in methods)),
+            ("SOC drop, %", fmt_figure(c.soc_drop_pct.get("measured", float("nan")), 2),
+             *(fmt_figure(c.soc_drop_pct[m], 2) for m in methods))]  # fmt: skip
+    if c.voltage_rms_error_v:
+        rows.append(("terminal voltage error, RMS V", "", *(f"{c.voltage_rms_error_v[m]:.1f}" for m in methods)))
+        rows.append(("terminal voltage error, largest V", "", *(f"{c.voltage_max_error_v[m]:.1f}" for m in methods)))
+    band_rows = [
+        (b["band"], f"{b['time_s']:.0f}", f"{b['distance_km']:.3f}", f"{b['measured_kwh']:.4f}",
+         *(f"{b[f'{m}_kwh']:.4f}" for m in methods),
+         *(fmt_figure((b[f"{m}_kwh"] / b["measured_kwh"] - 1.0) * 100.0 if b["measured_kwh"] else float("nan"), 1)
+           for m in methods))
+        for b in c.bands
+    ]  # fmt: skip
+    ambient = "" if c.ambient_c != c.ambient_c else f", ambient {c.ambient_c:.1f} C on average"
+    return [
+        "## Measured drive",
+        "",
+        f"What the car measured on this drive ({c.distance_km:.3f} km at {c.mean_speed_kmh:.1f} km/h on average"
+        f"{ambient}) beside the simulation: the energy at the battery terminals (the log's integral of V I dt, "
+        "positive = the battery delivered). The simulation starts at the config's SOC, so the SOC drops are "
+        "compared, not the levels.",
+        "",
+        *markdown_table(rows, ["", "measured", *methods]),
+        "By stretches of the drive (each interval of the cycle in the band of its mean speed; the bands sum to the "
+        "whole):",
+        "",
+        *markdown_table(
+            band_rows,
+            [
+                "speed",
+                "time s",
+                "km",
+                "measured kWh",
+                *(f"{m} kWh" for m in methods),
+                *(f"{m} vs measured %" for m in methods),
+            ],
+        ),
     ]
 
 

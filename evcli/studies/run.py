@@ -18,6 +18,7 @@ from evcli.errors import ConfigError, SimulationError
 from evcli.inputs.cycles import DriveCycle
 from evcli.inputs.resources import readable
 from evcli.inputs.spec import VehicleSpec
+from evcli.studies.measured import MeasuredComparison, compare
 
 
 @dataclass(frozen=True)
@@ -72,6 +73,15 @@ class RunOutcome:
         trace = self.trace("forward")
         vehicle, _, _ = assemble([self.spec])
         return j2951_ratings(trace["time_s"], trace["speed_mps"], trace["target_speed_mps"], *j2951_road_load(vehicle))
+
+    @functools.cached_property
+    def measured(self) -> MeasuredComparison | None:
+        """The drive the car measured beside each method's simulation (``studies.measured``); None
+        for a cycle that carries no measurement."""
+        if not self.cycle.measured:
+            return None
+        methods = list(self.results)
+        return compare(self.cycle, {m: self.trace(m) for m in methods}, {m: self.summary(m) for m in methods})
 
 
 def run_vehicle(
