@@ -380,8 +380,22 @@ def batch(
         list[str], typer.Argument(metavar="CONFIG...", help="Vehicle config YAMLs (or bundled config names).")
     ],
     cycles: Annotated[
-        str, typer.Option("--cycles", metavar="CYCLE,...", help="Comma-separated cycle names or CSV paths.")
-    ] = ",".join(DEFAULT_CYCLES),
+        str | None,
+        typer.Option(
+            "--cycles",
+            metavar="CYCLE,...",
+            help=f"Comma-separated cycle names or CSV paths. Default: {','.join(DEFAULT_CYCLES)} (none with --drives).",
+        ),
+    ] = None,
+    drives: Annotated[
+        list[Path] | None,
+        typer.Option(
+            "--drives",
+            metavar="LOG_OR_DIR",
+            help="Logged drives (vehicle logs as 'evsim cycles import' reads them, or folders of them), each imported "
+            "and run as a cycle, the measurement beside the simulation; may be given more than once.",
+        ),
+    ] = None,
     method: MethodOption = Method.both,
     out: Annotated[Path, typer.Option("--out", "-o", metavar="DIR", help="Batch output folder.")] = Path(
         "outputs/batch"
@@ -401,7 +415,8 @@ def batch(
     workers: WorkersOption = None,
 ) -> None:
     """Run every config over every cycle into OUT/<config>-<cycle>/ (as 'evsim run' writes them),
-    plus OUT/summary.md, OUT/summary.csv and OUT/batch.json (what 'evsim diff' reads).
+    plus OUT/summary.md, OUT/summary.csv and OUT/batch.json (what 'evsim diff' reads); with
+    --drives, also OUT/measured.csv and a table of each drive's measured against simulated energy.
 
     Every input is validated before anything is simulated. Configs sharing a cycle run through the
     engines together; the run folders (traces, reports, figures) are written by parallel processes
@@ -413,9 +428,11 @@ def batch(
     from evcli.studies.batch import plan_batch, simulate_batch
 
     methods = method.engines
+    cycles = cycles if cycles is not None else ("" if drives else ",".join(DEFAULT_CYCLES))
     names = [name.strip() for name in cycles.split(",") if name.strip()]
     try:
-        plans = plan_batch(configs, names, methods)
+        logged = _imported_drives(drives or [], quiet)
+        plans = plan_batch(configs, names, methods, logged)
         for path, spec in {str(p.config_label): p.spec for p in plans}.items():
             _warn_about(spec, path)
         for cycle in {p.cycle.name: p.cycle for p in plans}.values():
@@ -434,13 +451,26 @@ def batch(
     _note_written(out, written, quiet)
     if not quiet:
         typer.echo(summary_table(documents))
-        typer.echo(f"wrote {out}/ ({len(documents)} runs, summary.md, summary.csv, batch.json)")
+        measured = ", measured.csv" if any(d.get("measured") for d in documents) else ""
+        typer.echo(f"wrote {out}/ ({len(documents)} runs, summary.md, summary.csv{measured}, batch.json)")
     invalid = [d for d in documents if not d["valid"]]
     for d in invalid:
         for problem in d["problems"]:
             typer.echo(f"evsim: not a valid cycle result: {d['folder']}: {problem}", err=True)
     if invalid and not allow_invalid:
         raise typer.Exit(1)
+
+
+def _imported_drives(paths: list[Path], quiet: bool) -> list:
+    """Each logged drive among ``paths`` imported as a cycle (as 'evsim cycles import' makes it,
+    with its defaults), in memory; a file of a folder that is no vehicle log is skipped, said."""
+    from evcli.inputs import drive_logs
+
+    logs, notes = drive_logs.drives_in(paths)
+    for note in notes:
+        if not quiet:
+            typer.echo(f"evsim: note: {note}", err=True)
+    return [drive_logs.drive_cycle_of(path) for path in logs]
 
 
 @contextmanager
@@ -698,20 +728,36 @@ def cycles(ctx: typer.Context) -> None:
     typer.echo(tabulate(rows, headers=headers, disable_numparse=True))
 
 
+def _column_option(channel: str, what: str):
+    return Annotated[
+        str | None,
+        typer.Option(f"--{channel}", metavar="COLUMN[:UNIT]", help=f"The log's column of {what}.",
+                     rich_help_panel="Columns of a vehicle log"),
+    ]  # fmt: skip
+
+
+class DischargeCurrent(StrEnum):
+    auto = "auto"
+    positive = "positive"
+    negative = "negative"
+
+
 @cycles_app.command("import")
 def import_track(
     track: Annotated[
         Path,
         typer.Argument(
-            metavar="TRACK",
-            help="A GPX track (.gpx), or a CSV log (.csv) of time_s with latitude_deg and longitude_deg, or a "
-            "speed column, or both, and optionally elevation_m.",
+            metavar="LOG",
+            help="A logged drive: a vehicle log (.csv, or .csv.gz: TU Munich's format, evsim's column names, or "
+            "columns named by the options below) with the battery's voltage and current; or a GPS track (.gpx), "
+            "or a CSV of time_s with latitude_deg and longitude_deg, or a speed column, or both, and optionally "
+            "elevation_m.",
         ),
     ],
     out: Annotated[
         Path | None,
         typer.Option(
-            "--out", "-o", metavar="CSV", help="The cycle CSV to write. Default: TRACK's name with -cycle.csv, here."
+            "--out", "-o", metavar="CSV", help="The cycle CSV to write. Default: LOG's name with -cycle.csv, here."
         ),
     ] = None,
     smooth_m: Annotated[
@@ -734,21 +780,66 @@ def import_track(
             help="Window of the speed's moving average [s]; 0: none.",
         ),
     ] = 0.0,
-    force: Annotated[bool, typer.Option("--force", help="Replace CSV if it exists (never TRACK itself).")] = False,
+    time: _column_option("time", "time (s or ms)") = None,
+    speed: _column_option("speed", "speed (km/h, m/s or mph)") = None,
+    height: _column_option("height", "height (m or ft)") = None,
+    voltage: _column_option("voltage", "battery terminal voltage (V)") = None,
+    current: _column_option("current", "battery current (A)") = None,
+    soc: _column_option("soc", "state of charge (%)") = None,
+    ambient: _column_option("ambient", "ambient temperature (C)") = None,
+    battery_temperature: _column_option("battery-temperature", "battery temperature (C)") = None,
+    aux: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--aux",
+            metavar="COLUMN[:UNIT]",
+            help="An auxiliary load the log measured (W or kW), added to "
+            "the cycle's aux_power_w; may be given more than once.",
+            rich_help_panel="Columns of a vehicle log",
+        ),
+    ] = None,
+    leave_out: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--leave-out",
+            metavar="heater|aircon|aux_N",
+            help="A measured auxiliary load not to put in the cycle's aux_power_w; may be given more than once.",
+            rich_help_panel="Columns of a vehicle log",
+        ),
+    ] = None,
+    discharge_current: Annotated[
+        DischargeCurrent,
+        typer.Option(
+            "--discharge-current",
+            help="The sign the log gives a discharging current; auto: decided from "
+            "the drive (said in the cycle's header).",
+            rich_help_panel="Columns of a vehicle log",
+        ),
+    ] = DischargeCurrent.auto,
+    force: Annotated[bool, typer.Option("--force", help="Replace CSV if it exists (never LOG itself).")] = False,
     quiet: QuietOption = False,
 ) -> None:
-    """Make a drive cycle of a GPS track or a logged drive: speed from the positions (a monotone
-    cubic through the fixes) or the logged speed, the elevation carried along the road and
-    smoothed, jumps, spikes, stops and gaps found and reported; write it as a cycle CSV (time_s,
-    speed_kmh, elevation_m) that --cycle takes, and print its statistics."""
-    target = out if out is not None else Path(f"{track.stem}-cycle.csv")
+    """Make a drive cycle of a logged drive or a GPS track: speed from the log or the positions (a
+    monotone cubic through the fixes), the height carried along the road and smoothed, jumps,
+    spikes, stops and gaps found and reported; a vehicle log's measured auxiliary loads as
+    aux_power_w and its battery voltage, current, terminal energy, SOC and temperatures as
+    measured_* columns, which 'evsim run' compares with its simulation. Writes a cycle CSV that
+    --cycle takes, and prints its statistics."""
+    from evcli.inputs import drive_logs  # a vehicle log's reader: only an import pays for it
+
+    named = {"time": time, "speed": speed, "height": height, "voltage": voltage, "current": current, "soc": soc,
+             "ambient": ambient, "battery_temperature": battery_temperature}  # fmt: skip
+    choices = [drive_logs.parse_choice(channel, text) for channel, text in named.items() if text is not None]
+    choices += [drive_logs.parse_choice(f"aux_{i}", text) for i, text in enumerate(aux or [], start=1)]
+    target = out if out is not None else Path(f"{drive_logs.log_stem(track)}-cycle.csv")
     try:
         check_import_target(track, target, force)
-        imported = tracks.track_to_cycle(tracks.read_track(track), target.stem, smooth_m, smooth_s)
+        imported = drive_logs.import_log(track, target.stem, choices, discharge_current.value, smooth_m, smooth_s,
+                                         tuple(leave_out or ()))  # fmt: skip
         write_file(target, tracks.cycle_csv(imported, track.name, target))
     except EvsimError as exc:
         _fail(str(exc), exc.exit_code)
-    for note in imported.notes:
+    for note in imported.cycle.notes:
         typer.echo(f"evsim: note: {note}", err=True)
     if not quiet:
         typer.echo(tabulate(imported.summary_rows(), headers=[f"cycle {target.stem}", ""], disable_numparse=True))

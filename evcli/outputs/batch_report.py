@@ -82,14 +82,20 @@ def _write_run(staging: Path, plan: PlannedRun, outcome: RunOutcome, plots: bool
 
 
 def batch_files(documents: list[dict], plots: bool = True) -> dict[str, str | bytes]:
-    """summary.md, summary.csv, batch.json and (``plots``) consumption.png of a batch."""
+    """summary.md, summary.csv, batch.json and (``plots``) consumption.png of a batch; with logged
+    drives among its cycles, measured.csv and (``plots``) measured_error.png too."""
     figures = {}
+    measured = [d for d in documents if d.get("measured")]
     if plots:
-        from evcli.outputs.figures import batch_figure
+        from evcli.outputs.figures import batch_figure, measured_error_figure
 
         figures["consumption.png"] = batch_figure(documents)
+        if measured:
+            figures["measured_error.png"] = measured_error_figure(measured_rows(measured))
+    extra = {"measured.csv": _measured_csv(measured)} if measured else {}
     return {
         **figures,
+        **extra,
         "summary.md": _summary_markdown(documents, list(figures)),
         "summary.csv": _summary_csv(documents),
         "batch.json": json.dumps({"schema": BATCH_SCHEMA, "evsim_version": __version__, "runs": documents}, indent=2)
@@ -145,9 +151,113 @@ def _summary_markdown(documents: list[dict], figures: list[str] = ()) -> str:
     ]
     if invalid:
         lines += ["## Not valid cycle results", "", *invalid, ""]
-    for name in figures:
-        lines += [f"![Consumption by vehicle and cycle]({name})", ""]
+    if "consumption.png" in figures:
+        lines += ["![Consumption by vehicle and cycle](consumption.png)", ""]
+    measured = [d for d in documents if d.get("measured")]
+    if measured:
+        lines += _measured_markdown(measured_rows(measured))
+        if "measured_error.png" in figures:
+            lines += [
+                "![Simulated against measured terminal energy, by the drive's mean speed](measured_error.png)",
+                "",
+            ]
     return "\n".join(lines)
+
+
+def drive_category(name: str) -> str:
+    """A logged drive's category: its name without the trailing number (TU Munich's ``TripB05``:
+    ``TripB``, the dataset's winter trips), or the name itself."""
+    stripped = name.rstrip("0123456789").rstrip("-_ ")
+    return stripped or name
+
+
+# measured.csv's columns: (key of measured_rows, title in summary.md, decimals)
+MEASURED_COLUMNS = [
+    ("distance_km", "km", 2), ("mean_speed_kmh", "mean km/h", 1), ("ambient_c", "ambient C", 1),
+    ("measured_kwh", "measured kWh", 3),
+]  # fmt: skip
+
+
+def measured_rows(documents: list[dict]) -> list[dict]:
+    """A row per logged drive and config: distance, mean speed, ambient temperature, the measured
+    terminal energy, and each method's with its error."""
+    rows = []
+    for d in documents:
+        m = d["measured"]
+        row = {"folder": d["folder"], "vehicle": d["vehicle"]["name"], "drive": d["cycle"]["name"],
+               "category": drive_category(d["cycle"]["name"]), "distance_km": m["distance_km"],
+               "mean_speed_kmh": m["mean_speed_kmh"], "ambient_c": m["ambient_c"],
+               "measured_kwh": m["terminal_energy_kwh"]}  # fmt: skip
+        for method, figures in m["methods"].items():
+            row[f"{method}_kwh"] = figures["terminal_energy_kwh"]
+            row[f"{method}_error_pct"] = figures["difference_pct"]
+        rows.append(row)
+    return rows
+
+
+def _methods_of(rows: list[dict]) -> list[str]:
+    return [key[: -len("_error_pct")] for key in rows[0] if key.endswith("_error_pct")]
+
+
+def _measured_markdown(rows: list[dict]) -> list[str]:
+    """The table of each drive and the totals by category (the energies summed, then compared)."""
+    methods = _methods_of(rows)
+
+    def cells(row):
+        return [
+            *("n/a" if row[k] is None else f"{row[k]:.{dec}f}" for k, _, dec in MEASURED_COLUMNS),
+            *(x for m in methods for x in (f"{row[f'{m}_kwh']:.3f}", _percent(row[f"{m}_error_pct"]))),
+        ]
+
+    headers = [
+        *(title for _, title, _ in MEASURED_COLUMNS),
+        *(x for m in methods for x in (f"{m} kWh", f"{m} error %")),
+    ]
+    table = [[r["vehicle"], r["drive"], *cells(r)] for r in rows]
+    totals = []
+    for (vehicle, category), group in _by_category(rows).items():
+        total = {k: sum(r[k] for r in group) for k in ("distance_km", "measured_kwh", *(f"{m}_kwh" for m in methods))}
+        hours = sum(r["distance_km"] / r["mean_speed_kmh"] for r in group if r["mean_speed_kmh"])
+        ambient = [r["ambient_c"] for r in group if r["ambient_c"] is not None]
+        total["mean_speed_kmh"] = total["distance_km"] / hours if hours else 0.0
+        total["ambient_c"] = sum(ambient) / len(ambient) if ambient else None
+        for m in methods:
+            total[f"{m}_error_pct"] = (total[f"{m}_kwh"] / total["measured_kwh"] - 1.0) * 100.0 if total[
+                "measured_kwh"] else None  # fmt: skip
+        totals.append([vehicle, f"{category} ({len(group)} drives)", *cells(total)])
+    return [
+        "## Measured drives",
+        "",
+        "Each logged drive's energy at the battery terminals, measured (the log's integral of V I dt) and "
+        "simulated; error = simulated / measured - 1. Totals by category (a drive's name without its number) sum "
+        "the energies before comparing them; their ambient temperature is the drives' mean.",
+        "",
+        tabulate(table, headers=["vehicle", "drive", *headers], tablefmt="github", disable_numparse=True),
+        "",
+        tabulate(totals, headers=["vehicle", "category", *headers], tablefmt="github", disable_numparse=True),
+        "",
+    ]
+
+
+def _percent(value) -> str:
+    return "n/a" if value is None else f"{value:+.1f}"
+
+
+def _by_category(rows: list[dict]) -> dict[tuple[str, str], list[dict]]:
+    groups: dict[tuple[str, str], list[dict]] = {}
+    for row in rows:
+        groups.setdefault((row["vehicle"], row["category"]), []).append(row)
+    return groups
+
+
+def _measured_csv(documents: list[dict]) -> str:
+    rows = measured_rows(documents)
+    buffer = io.StringIO()
+    writer = csv.writer(buffer, lineterminator="\n")
+    writer.writerow(list(rows[0]))
+    for row in rows:
+        writer.writerow(["" if v is None else (repr(v) if isinstance(v, float) else v) for v in row.values()])
+    return buffer.getvalue()
 
 
 def _j2951(document: dict, method: str) -> dict:

@@ -324,6 +324,29 @@ def batch_figure(documents: list[dict]) -> bytes:
     return _png(fig)
 
 
+def measured_error_figure(rows: list[dict]) -> bytes:
+    """Each logged drive's simulated against measured terminal energy (error in %) by its mean
+    speed, a marker per method and a colour per category (``batch_report.measured_rows``)."""
+    fig, (ax,) = _figure("Simulated against measured terminal energy", height_in=4.8)
+    categories = list(dict.fromkeys(f"{r['vehicle']}, {r['category']}" for r in rows))
+    palette = ["#1f77b4", "#ff7f0e", "#2ca02c", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f"]
+    markers = {"backward": "o", "forward": "^"}
+    methods = [k[: -len("_error_pct")] for k in rows[0] if k.endswith("_error_pct")]
+    for i, category in enumerate(categories):
+        group = [r for r in rows if f"{r['vehicle']}, {r['category']}" == category]
+        for method in methods:
+            errors = [np.nan if r[f"{method}_error_pct"] is None else r[f"{method}_error_pct"] for r in group]
+            ax.scatter([r["mean_speed_kmh"] for r in group], errors, s=22, color=palette[i % len(palette)],
+                       marker=markers.get(method, "s"), alpha=1.0 if method == "forward" else 0.5,
+                       label=plain_text(f"{category} ({method})"))  # fmt: skip
+    ax.axhline(0.0, color="#444444", linewidth=0.8)
+    ax.set_xlabel("mean speed of the drive [km/h]")
+    ax.set_ylabel("simulated / measured - 1 [%]")
+    fig.subplots_adjust(right=0.66)
+    ax.legend(**{**LEGEND, "fontsize": 7})
+    return _png(fig)
+
+
 SWEEP_METRICS = ("consumption_kwh_per_100km", "range_km")
 
 # a spec field's unit from the end of its name (longest first); a compound unit (``_w_per_nm2``)

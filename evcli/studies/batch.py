@@ -31,9 +31,12 @@ class PlannedRun:
     folder: str
 
 
-def plan_batch(config_args: Sequence[str], cycle_names: Sequence[str], methods=METHODS) -> list[PlannedRun]:
+def plan_batch(
+    config_args: Sequence[str], cycle_names: Sequence[str], methods=METHODS, drives: Sequence[DriveCycle] = ()
+) -> list[PlannedRun]:
     """Validate every config and cycle before anything runs (with ``methods``: a forward run's
-    step against its driver's stability too); the first problem is raised."""
+    step against its driver's stability too); the first problem is raised. ``drives`` are cycles
+    made already (logged drives), run after the named ones."""
     problems: list[str] = []
     specs: list[tuple[str, Path, VehicleSpec]] = []
     for arg in config_args:
@@ -48,6 +51,7 @@ def plan_batch(config_args: Sequence[str], cycle_names: Sequence[str], methods=M
             cycles.append((name, resolve_cycle(name)))
         except EvsimError as exc:
             problems.append(str(exc))
+    cycles += [(cycle.name, cycle) for cycle in drives]
     if problems:
         more = (
             f" (and {len(problems) - 1} more invalid input{'s' if len(problems) > 2 else ''})"
