@@ -27,7 +27,7 @@ from evcli.inputs.spec import VehicleSpec
 from evcli.inputs.spec import load_spec as _load_spec_file
 from evcli.studies.run import RunOutcome, run_vehicles
 
-__all__ = ["Result", "config_path", "load_cycle", "load_spec", "read_sweep", "simulate", "sweep"]
+__all__ = ["Result", "config_path", "load_cycle", "load_drive", "load_spec", "read_sweep", "simulate", "sweep"]
 
 
 def load_spec(name_or_path: str | Path) -> VehicleSpec:
@@ -98,6 +98,27 @@ class Result:
             raise ConfigError(f"method {method!r}: not simulated in this result (simulated: {simulated})")
         return method
 
+    @property
+    def measured(self):
+        """A measured drive beside the simulation (a cycle from :func:`load_drive`): a DataFrame
+        of the terminal energy [kWh] by speed band (standstill, below 50, 50-90, above 90 km/h)
+        and in all, measured and each method's, with the time [s] and distance [km] in each;
+        None for a cycle that carries no measurement. ``summary_of_measured()`` has the rest."""
+        comparison = self.outcome.measured
+        if comparison is None:
+            return None
+        import pandas as pd
+
+        table = pd.DataFrame(comparison.bands).set_index("band")
+        table.loc["whole drive"] = table.sum()
+        return table
+
+    def summary_of_measured(self) -> dict | None:
+        """summary.json's ``measured`` section: the terminal energy measured and simulated, the
+        differences, the SOC drops and the voltage errors (None without a measurement)."""
+        comparison = self.outcome.measured
+        return None if comparison is None else comparison.document()
+
     def to_pandas(self):
         """The summary as a DataFrame: one row per method, one column per figure."""
         import pandas as pd
@@ -109,6 +130,15 @@ class Result:
         import pandas as pd
 
         return pd.DataFrame(self.trace(method)).set_index("time_s")
+
+
+def load_drive(path: str | Path) -> DriveCycle:
+    """A logged drive (a vehicle log as ``evsim cycles import`` reads it, with its defaults) as
+    the cycle that command writes, its measurements in ``cycle.measured``; ``simulate`` over it
+    gives ``Result.measured``."""
+    from evcli.inputs.drive_logs import drive_cycle_of
+
+    return drive_cycle_of(Path(path))
 
 
 def simulate(

@@ -233,3 +233,21 @@ def test_an_option_naming_no_column_is_refused(tmp_path):
         read_drive_log(tmp_path / "trip.csv", [parse_choice("speed", "v:km/h")])
     log = read_drive_log(tmp_path / "trip.csv")
     assert drive_to_cycle(log, "trip", leave_out=("heater",)).left_out == ("heater",)
+
+
+def test_the_python_api_loads_a_drive_and_shows_the_measurement(tmp_path):
+    """`evcli.load_drive` gives the cycle the import writes; the result's measured table holds
+    each band and the whole drive, whose measured energy is the summary's."""
+    import evcli
+
+    tum_log(tmp_path / "TripX01.csv")
+    cycle = evcli.load_drive(tmp_path / "TripX01.csv")
+    result = evcli.simulate("focus", cycle, method="backward")
+    table = result.measured
+    assert list(table.index) == [*(name for name, _ in SPEED_BANDS_KMH), "whole drive"]
+    whole = result.summary_of_measured()
+    assert table.loc["whole drive", "measured_kwh"] == pytest.approx(whole["terminal_energy_kwh"], rel=1e-12)
+    assert table.loc["whole drive", "backward_kwh"] == pytest.approx(
+        whole["methods"]["backward"]["terminal_energy_kwh"], rel=1e-12
+    )
+    assert evcli.simulate("focus", "ece15", method="backward").measured is None
