@@ -227,6 +227,22 @@ def test_run_and_batch_show_the_measurement(tmp_path, monkeypatch):
     assert "TripX (2 drives)" in (tmp_path / "batch" / "summary.md").read_text()
 
 
+def test_a_run_over_a_measured_drive_draws_its_two_figures(tmp_path):
+    """The running energy and the power, measured beside simulated, drawn and embedded; a run
+    without a measurement draws neither (tests/test_plots.py: the eight of every run)."""
+    from evcli.outputs.figures import MEASURED_FIGURES
+    from tests.test_plots import _check_png
+
+    tum_log(tmp_path / "TripX01.csv")
+    cycle = tmp_path / "TripX01-cycle.csv"
+    assert invoke("cycles", "import", tmp_path / "TripX01.csv", "--out", cycle).exit_code == 0
+    assert invoke("run", FOCUS_YAML, "--cycle", cycle, "--out", tmp_path / "run", "--plots").exit_code == 0
+    report = (tmp_path / "run" / "report.md").read_text()
+    for name, caption in MEASURED_FIGURES.items():
+        _check_png(tmp_path / "run" / name)
+        assert f"![{caption}]({name})" in report
+
+
 def test_an_option_naming_no_column_is_refused(tmp_path):
     tum_log(tmp_path / "trip.csv")
     with pytest.raises(CycleError, match=r"--speed 'v': no such column"):

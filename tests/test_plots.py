@@ -33,6 +33,7 @@ def test_run_writes_every_figure_and_embeds_it(tmp_path):
     for name in RUN_FIGURES:
         _check_png(out / name)
         assert f"]({name})" in report
+    assert sorted(p.name for p in out.glob("*.png")) == sorted(RUN_FIGURES)  # no measured drive: no more
 
 
 def test_plotting_changes_no_number_and_is_repeatable(tmp_path):

@@ -37,6 +37,12 @@ RUN_FIGURES = {
     "energy.png": "Where the battery's net energy went",
     "motor_map.png": "Motor operating points over the torque-speed envelope and the motor's efficiency",
 }
+MEASURED_FIGURES = {  # a run over a measured drive draws these too
+    "measured_energy.png": "Terminal energy along the drive, measured and simulated, with the speed",
+    "measured_power.png": "Battery terminal power, measured and simulated (each second's mean)",
+}
+FIGURE_CAPTIONS = {**RUN_FIGURES, **MEASURED_FIGURES}
+MEASURED_COLOR = "#2ca02c"
 
 
 def plain_text(text: str) -> str:
@@ -84,7 +90,8 @@ def _new_figure(rows: int, height: float) -> tuple:
 
 
 def run_figures(outcome) -> dict[str, bytes]:
-    """The eight figures of a run (``RunOutcome``): name -> PNG bytes."""
+    """The eight figures of a run (``RunOutcome``), and two more over a measured drive: name ->
+    PNG bytes."""
     methods = sorted(outcome.results, key=lambda m: m != "forward")  # forward first, backward drawn over it
     traces = {m: outcome.trace(m) for m in methods}
     label = plain_text(f"{outcome.spec.name} on {outcome.cycle.name}")
@@ -95,6 +102,12 @@ def run_figures(outcome) -> dict[str, bytes]:
     grid = outcome.results[method].grid
     band = epa_band_mps(grid.speed_mps, grid.time_step_s)
     summaries = {m: outcome.summary(m) for m in outcome.results}
+    measured = {}
+    if outcome.measured is not None:
+        measured = {
+            "measured_energy.png": _measured_energy(outcome.measured, outcome.cycle, methods, label),
+            "measured_power.png": _measured_power(outcome.measured, methods, label),
+        }
     return {
         "speed.png": _speed(traces[method], method, band, label),
         "pedals.png": _pedals(traces, label),
@@ -104,7 +117,43 @@ def run_figures(outcome) -> dict[str, bytes]:
         "speed_power.png": _speed_power(traces, outcome.cycle, label),
         "energy.png": _energy(summaries, label),
         "motor_map.png": _motor_map(outcome.spec, traces, label),
+        **measured,
     }
+
+
+def _measured_energy(comparison, cycle, methods: list[str], label: str) -> bytes:
+    """The running terminal energy against the distance, measured and each method's, over the
+    cycle's speed against the same distance."""
+    fig, (top, bottom) = _figure(f"Terminal energy, measured and simulated: {label}", rows=2, height_in=5.2)
+    km, measured = _thin(comparison.along_km, comparison.measured_running_kwh)
+    top.plot(km, measured, color=MEASURED_COLOR, linewidth=1.4, label="measured (V I dt)")
+    for m in methods:
+        (simulated,) = _thin(comparison.simulated_running_kwh[m])
+        top.plot(km, simulated, color=COLORS[m], **STYLES[m], label=m)
+    top.set_ylabel("terminal energy [kWh]")
+    top.legend(**LEGEND)
+    (speed,) = _thin(cycle.speed_mps * units.KMH_PER_MPS)
+    bottom.plot(km, speed, color=COLORS["target"], linewidth=0.8, label="speed (logged)")
+    bottom.set_ylabel("speed [km/h]")
+    bottom.set_xlabel("distance [km]")
+    bottom.legend(**LEGEND)
+    return _png(fig)
+
+
+def _measured_power(comparison, methods: list[str], label: str) -> bytes:
+    """Each second's mean terminal power, measured and each method's, against time."""
+    fig, (ax,) = _figure(f"Battery power, measured and simulated: {label}")
+    t = comparison.time_s[1:]
+    (time_s, measured) = _thin(t, comparison.interval_power_kw(comparison.measured_running_kwh))
+    ax.plot(time_s, measured, color=MEASURED_COLOR, linewidth=1.0, label="measured")
+    for m in methods:
+        (simulated,) = _thin(comparison.interval_power_kw(comparison.simulated_running_kwh[m]))
+        ax.plot(time_s, simulated, color=COLORS[m], **STYLES[m], label=m)
+    ax.axhline(0.0, color="black", linewidth=0.5)
+    ax.set_ylabel("terminal power [kW] (+ discharge)")
+    ax.set_xlabel("time [s]")
+    ax.legend(**LEGEND)
+    return _png(fig)
 
 
 def _speed(trace, method: str, band, label: str) -> bytes:

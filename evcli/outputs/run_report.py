@@ -229,11 +229,11 @@ def report_markdown(outcome: RunOutcome, figures: list[str] = ()) -> str:
         lines += _paper_section(outcome, methods)
     lines += _inputs_section(outcome)
     if figures:
-        from evcli.outputs.figures import RUN_FIGURES
+        from evcli.outputs.figures import FIGURE_CAPTIONS
 
         lines += ["## Figures", ""]
         for name in figures:
-            lines += [f"![{RUN_FIGURES.get(name, name)}]({name})", ""]
+            lines += [f"![{FIGURE_CAPTIONS.get(name, name)}]({name})", ""]
     return "\n".join(lines).rstrip() + "\n"
 
 

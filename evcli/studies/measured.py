@@ -37,6 +37,16 @@ class MeasuredComparison:
     ambient_c: float  # the mean of the log's ambient temperature (nan without it)
     mean_speed_kmh: float
     distance_km: float
+    # at each sample of the cycle: the time [s], the distance driven [km], the running terminal
+    # energy [kWh] measured and of each method (for the figures)
+    time_s: np.ndarray
+    along_km: np.ndarray
+    measured_running_kwh: np.ndarray
+    simulated_running_kwh: dict[str, np.ndarray]
+
+    def interval_power_kw(self, running_kwh: np.ndarray) -> np.ndarray:
+        """The mean power over each interval of the cycle of a running energy  [kW]."""
+        return np.diff(running_kwh) / np.diff(self.time_s) * units.S_PER_H
 
     def difference_kwh(self, method: str) -> float:
         return self.simulated_kwh[method] - self.measured_kwh
@@ -129,4 +139,8 @@ def compare(cycle, traces: dict[str, dict[str, np.ndarray]], summaries: dict[str
         ambient_c=float(np.mean(measured["measured_ambient_c"])) if "measured_ambient_c" in measured else math.nan,
         mean_speed_kmh=distance_km / (cycle.duration_s / units.S_PER_H) if cycle.duration_s > 0 else 0.0,
         distance_km=distance_km,
+        time_s=time_s,
+        along_km=np.concatenate(([0.0], np.cumsum(interval_m))) / units.M_PER_KM,
+        measured_running_kwh=measured_j / units.J_PER_KWH,
+        simulated_running_kwh={m: e / units.J_PER_KWH for m, e in simulated_j.items()},
     )
