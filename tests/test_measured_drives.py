@@ -134,6 +134,12 @@ def test_an_empty_cell_inside_is_read_between_and_a_bad_one_refused(tmp_path, mo
     assert result.exit_code == 2 and "Traceback" not in result.stderr
     assert result.stderr.strip().splitlines()[-1] == ("evsim: error: log.csv: row 7: battery_current_a: expected a "
                                                       "finite number (got 'thirty')")  # fmt: skip
+    lines.insert(3, "# a comment: rows are named by their line in the file")
+    (tmp_path / "log.csv").write_text("\n".join(lines) + "\n")
+    assert "log.csv: row 8: battery_current_a" in invoke("cycles", "import", "log.csv").stderr
+    (tmp_path / "broken.csv.gz").write_bytes(b"\x1f\x8b\x08\x00not gzip at all")
+    result = invoke("cycles", "import", "broken.csv.gz")
+    assert result.exit_code == 2 and "broken.csv.gz: not a readable gzip file" in result.stderr
     (tmp_path / "nospeed.csv").write_text("time_s,battery_voltage_v\n0,400\n1,400\n2,400\n")
     result = invoke("cycles", "import", "nospeed.csv")
     assert result.exit_code == 2 and "no speed column found" in result.stderr

@@ -36,6 +36,7 @@ import csv
 import gzip
 import io
 import re
+import zlib
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -100,6 +101,7 @@ class DriveLog:
     columns: dict[str, str]
     notes: tuple[str, ...]
     sign_rule: str = ""
+    lines: np.ndarray | None = None  # each sample's line in the file
 
     def terminal_energy_j(self) -> np.ndarray | None:
         """The running integral of V I at each sample from the first, each sample's power over the
@@ -133,16 +135,16 @@ def parse_choice(channel: str, text: str) -> ColumnChoice:
 
 def is_drive_log(path: Path, choices: list[ColumnChoice]) -> bool:
     """Whether ``path`` is read as a vehicle log (this module) rather than a position log or a GPX
-    track (``tracks``): a column mapping was given, or its header has a battery channel."""
+    track (``tracks``): a column mapping was given, or its header has a battery channel. Only the
+    file's head is read; a path that is no regular file is left to the reader to refuse."""
     if choices:
         return True
-    if _is_gpx(path):
+    if _is_gpx(path) or not path.is_file():
         return False
-    header = _log_text(path, head_only=True).splitlines()[:1]
-    if not header:
-        return False
-    cells = _split(header[0])
-    return any(_channel_of(cell)[0] in ("voltage", "current") for cell in cells)
+    if path.name.lower().endswith(".gz"):  # only a vehicle log is read gzipped
+        return True
+    header = _header_line(path)
+    return header is not None and any(_channel_of(cell)[0] in ("voltage", "current") for cell in _split(header))
 
 
 def _is_gpx(path: Path) -> bool:
@@ -150,22 +152,46 @@ def _is_gpx(path: Path) -> bool:
     return name.endswith(".gpx") or name.endswith(".gpx.gz")
 
 
-def _log_text(path: Path, head_only: bool = False) -> str:
-    """The log as text: gunzipped if it is gzip, UTF-8 (a byte-order mark dropped) or else Latin-1."""
+HEAD_BYTES = 65_536  # a header of a few hundred columns fits
+
+
+def _header_line(path: Path) -> str | None:
+    """The first line of a log that is not a comment, from its head (gunzipped if gzip); None if
+    the head holds none."""
+    try:
+        with open(path, "rb") as file:
+            raw = file.read(HEAD_BYTES)
+        if raw[:2] == b"\x1f\x8b":
+            with gzip.open(path, "rb") as file:
+                raw = file.read(HEAD_BYTES)
+    except (OSError, EOFError, zlib.error):
+        return None
+    text = _decoded(raw)
+    lines = [line for line in text.splitlines() if line.strip() and not line.lstrip().startswith("#")]
+    return lines[0] if lines else None
+
+
+def _decoded(raw: bytes) -> str:
+    """UTF-8 (a byte-order mark dropped) or else Latin-1 (every byte is a Latin-1 character: TU
+    Munich's files)."""
+    try:
+        return raw.decode("utf-8-sig")
+    except UnicodeDecodeError:
+        return raw.decode("latin-1")
+
+
+def _log_text(path: Path) -> str:
+    """The whole log as text: gunzipped if it is gzip, then :func:`_decoded`."""
     raw = read_input(path, MAX_LOG_BYTES, "logged drive", CycleError)
     if raw[:2] == b"\x1f\x8b":
         try:
             with gzip.GzipFile(fileobj=io.BytesIO(raw)) as file:
-                raw = file.read(4096 if head_only else MAX_LOG_BYTES + 1)
-        except (OSError, EOFError) as exc:
-            if not head_only:
-                raise CycleError(f"{path}: not a readable gzip file ({exc})") from None
+                raw = file.read(MAX_LOG_BYTES + 1)
+        except (OSError, EOFError, zlib.error) as exc:
+            raise CycleError(f"{path}: not a readable gzip file ({exc})") from None
         if len(raw) > MAX_LOG_BYTES:
             raise CycleError(f"{path}: more than {MAX_LOG_BYTES} bytes unzipped; evsim reads logs of at most that")
-    try:
-        return raw.decode("utf-8-sig")
-    except UnicodeDecodeError:
-        return raw.decode("latin-1")  # every byte is a Latin-1 character: TU Munich's files
+    return _decoded(raw)
 
 
 def _split(line: str) -> list[str]:
@@ -190,15 +216,16 @@ def read_drive_log(path: Path, choices: list[ColumnChoice] = (), discharge_curre
     """A vehicle log's channels (steps 1-3 of the module docstring)."""
     source = str(path)
     text = _log_text(path)
-    lines = [line for line in text.splitlines() if line.strip() and not line.lstrip().startswith("#")]
-    if len(lines) < 3:
+    numbered = [(n, line) for n, line in enumerate(text.splitlines(), start=1)
+                if line.strip() and not line.lstrip().startswith("#")]  # fmt: skip
+    if len(numbered) < 3:
         raise CycleError(f"{path}: expected a header and at least two rows of a logged drive")
-    delimiter = ";" if ";" in lines[0] else ","
-    header = next(csv.reader([lines[0]], delimiter=delimiter))
+    delimiter = ";" if ";" in numbered[0][1] else ","
+    header = next(csv.reader([numbered[0][1]], delimiter=delimiter))
     found = _columns_of(path, header, choices)
-    rows = list(csv.reader(lines[1:], delimiter=delimiter))
+    rows = list(csv.reader((line for _, line in numbered[1:]), delimiter=delimiter))
     cells = {channel: [row[j] if j < len(row) else "" for row in rows] for channel, (j, _, _) in found.items()}
-    line_of = np.arange(2, len(rows) + 2)  # the file's data lines (comments and blank lines do not count)
+    line_of = np.array([n for n, _ in numbered[1:]])  # each row's line in the file
     values = {channel: _numbers(path, cells[channel], header[j], line_of) for channel, (j, _, _) in found.items()}
     notes: list[str] = []
     required_ok = np.isfinite(values["time"]) & np.isfinite(values["speed"])
@@ -246,7 +273,7 @@ def read_drive_log(path: Path, choices: list[ColumnChoice] = (), discharge_curre
     ignored = len(header) - len(found)
     if ignored:
         notes.append(f"{source}: {ignored} column(s) of no channel evsim reads ignored")
-    return DriveLog(source, time_s - time_s[0], channels, columns, tuple(notes), sign_rule)
+    return DriveLog(source, time_s - time_s[0], channels, columns, tuple(notes), sign_rule, line_of)
 
 
 def _columns_of(path: Path, header: list[str], choices) -> dict[str, tuple[int, str, float]]:
@@ -373,7 +400,7 @@ def drive_to_cycle(log: DriveLog, name: str, smooth_m: float = tracks.SMOOTH_M, 
                    leave_out: tuple[str, ...] = ()) -> ImportedDrive:  # fmt: skip
     """A logged drive as a cycle with its measured columns (steps 4-5 of the module docstring)."""
     points = tracks.checked_points(log.source, log.time_s, None, log.channels["speed"], log.channels.get("height"),
-                                   list(log.notes), lambda i: f"sample {i + 1}")  # fmt: skip
+                                   list(log.notes), lambda i: f"row {log.lines[i]}")  # fmt: skip
     if len(points.time_s) != len(log.time_s):  # no positions, times distinct: every sample kept
         raise AssertionError("checked_points dropped samples of a log without positions")
     imported = tracks.track_to_cycle(points, name, smooth_m, smooth_s)
