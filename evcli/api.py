@@ -85,8 +85,18 @@ class Result:
         return list(self.outcome.problems)
 
     def summary(self, method: str) -> dict[str, float]:
-        """Every summary figure of ``method``, the unit in each name."""
-        return self.outcome.summary(self._simulated(method))
+        """Every summary figure of ``method``, the unit in each name; over a measured drive also
+        ``measured_terminal_energy_kwh``, ``measured_difference_kwh`` and ``_pct`` (this method's
+        against the measurement), ``measured_soc_drop_pct`` and ``measured_voltage_rms_error_v``."""
+        figures = dict(self.outcome.summary(self._simulated(method)))
+        comparison = self.outcome.measured
+        if comparison is not None:
+            figures["measured_terminal_energy_kwh"] = comparison.measured_kwh
+            figures["measured_difference_kwh"] = comparison.difference_kwh(method)
+            figures["measured_difference_pct"] = comparison.difference_pct(method)
+            figures["measured_soc_drop_pct"] = comparison.soc_drop_pct.get("measured", float("nan"))
+            figures["measured_voltage_rms_error_v"] = comparison.voltage_rms_error_v.get(method, float("nan"))
+        return figures
 
     def trace(self, method: str) -> dict[str, np.ndarray]:
         """The trace columns of ``method``, one value per grid row, the unit in each name."""

@@ -272,4 +272,9 @@ def test_the_python_api_loads_a_drive_and_shows_the_measurement(tmp_path):
     assert table.loc["whole drive", "backward_kwh"] == pytest.approx(
         whole["methods"]["backward"]["terminal_energy_kwh"], rel=1e-12
     )
-    assert evcli.simulate("focus", "ece15", method="backward").measured is None
+    figures = result.summary("backward")
+    assert figures["measured_difference_kwh"] == pytest.approx(
+        figures["net_terminal_energy_kwh"] - figures["measured_terminal_energy_kwh"], rel=1e-12
+    )
+    plain = evcli.simulate("focus", "ece15", method="backward")
+    assert plain.measured is None and not any(key.startswith("measured_") for key in plain.summary("backward"))
