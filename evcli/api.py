@@ -13,7 +13,7 @@ line.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -27,7 +27,7 @@ from evcli.inputs.spec import VehicleSpec
 from evcli.inputs.spec import load_spec as _load_spec_file
 from evcli.studies.run import RunOutcome, run_vehicles
 
-__all__ = ["Result", "config_path", "load_cycle", "load_drive", "load_spec", "read_sweep", "simulate", "sweep"]
+__all__ = ["Result", "config_path", "fit", "load_cycle", "load_drive", "load_spec", "read_sweep", "simulate", "sweep"]
 
 
 def load_spec(name_or_path: str | Path) -> VehicleSpec:
@@ -149,6 +149,36 @@ def load_drive(path: str | Path) -> DriveCycle:
     from evcli.inputs.drive_logs import drive_cycle_of
 
     return drive_cycle_of(Path(path))
+
+
+def fit(spec, free, drives=(), validate=(), targets=(), method: str = "backward", folds: int | None = None):
+    """Calibrate ``spec`` (``evsim fit``): ``free`` maps each spec path the fit may move to its
+    bounds (``(low, high)``, or None for the field's own); ``drives`` and ``validate`` are
+    measured drives (paths of logs or of imported cycles, or cycles from :func:`load_drive`);
+    ``targets`` published figures (dicts of cycle, method, quantity, value, optional weight).
+    Returns a ``studies.fit.FitResult``: ``.spec`` the fitted spec, ``.to_pandas()`` the
+    parameters, ``.errors_pct(set, when)`` and ``.rms_pct(set, when)`` how well."""
+    from evcli.studies import fit as fitting
+
+    spec = _spec(spec)
+    if not isinstance(free, Mapping):
+        raise ConfigError(f"free: {short_repr(free)}: expected a mapping of spec paths to (low, high) or None")
+    parameters = [fitting.parse_free(path if bounds is None else f"{path}={bounds[0]}:{bounds[1]}", spec)
+                  for path, bounds in free.items()]  # fmt: skip
+    training = fitting.drive_targets(_drives(drives), method)
+    training += fitting.published_targets(list(targets), _cycle, "targets")
+    result = fitting.fit(spec, parameters, training, fitting.drive_targets(_drives(validate), method))
+    if folds is not None:
+        result.folds = fitting.cross_validate(spec, parameters, training, folds)
+    return result
+
+
+def _drives(drives) -> list[DriveCycle]:
+    from evcli.inputs.drive_logs import drives_in
+
+    cycles = [d for d in drives if isinstance(d, DriveCycle)]
+    paths = [Path(d) for d in drives if not isinstance(d, DriveCycle)]
+    return cycles + [load_drive(path) for path in drives_in(paths)[0]]
 
 
 def simulate(

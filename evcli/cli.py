@@ -22,7 +22,7 @@ from tabulate import tabulate
 
 from evcli import __version__, interrupts, units
 from evcli.engine.executors import COMPILE_NOTICE, EXECUTORS
-from evcli.errors import EvsimError, SweepError
+from evcli.errors import ConfigError, EvsimError, SweepError
 from evcli.inputs import resources, tracks
 from evcli.inputs.cycles import ALIASES, bundled_cycle_names, resolve_cycle
 from evcli.inputs.spec import flatten_spec, load_spec, plausibility_warnings, read_yaml, spec_from_mapping
@@ -663,6 +663,128 @@ def diff(
     typer.echo(render(result, rtol, atol), nl=False)
     if result.failed:
         raise typer.Exit(1)
+
+
+@app.command()
+def fit(
+    config: ConfigArgument,
+    free: Annotated[
+        list[str],
+        typer.Option(
+            "--free",
+            metavar="PATH[=LOW:HIGH]",
+            help="A spec field the fit may move (as sweep --vary "
+            "names it), within bounds (default: the field's own); may be given more than once.",
+        ),
+    ],
+    drives: Annotated[
+        list[Path] | None,
+        typer.Option(
+            "--drives",
+            metavar="LOG_OR_DIR",
+            help="Measured drives to fit to (vehicle logs, imported "
+            "cycles with measured columns, or folders of them); may be given more than once.",
+        ),
+    ] = None,
+    validate_on: Annotated[
+        list[Path] | None,
+        typer.Option("--validate", metavar="LOG_OR_DIR", help="Measured drives to report on, not fitted to."),
+    ] = None,
+    targets: Annotated[
+        Path | None,
+        typer.Option(
+            "--targets",
+            metavar="FILE",
+            help="Published figures to fit to: a CSV (or YAML list) of cycle, "
+            "method, quantity (a summary.json key), value, optional weight.",
+        ),
+    ] = None,
+    method: Annotated[
+        Method, typer.Option("--method", help="The method whose terminal energy a drive is compared with.")
+    ] = Method.backward,
+    folds: Annotated[
+        int | None, typer.Option("--folds", metavar="K", help="K-fold cross-validation over the training targets.")
+    ] = None,
+    out: OutOption = None,
+    force: ForceOption = False,
+    no_plots: NoPlotsOption = False,
+    quiet: QuietOption = False,
+) -> None:
+    """Fit free parameters of CONFIG to measured drives (their terminal energy) or published
+    figures by least squares within bounds; write fit.md, fit.json, fit_errors.png and
+    CONFIG-fitted.yaml into OUT (default outputs/<config>-fit). Exit 1 when the fit did not
+    converge or the data cannot tell the free parameters apart (written, marked), 2 on bad input."""
+    from evcli.outputs.fit_report import fit_files
+    from evcli.studies import fit as fitting
+
+    if method is Method.both:
+        _fail("evsim fit: --method backward or forward (a fit compares one method's figures)")
+    try:
+        config_path = resources.config_path(config)
+        spec = load_spec(config_path)
+        free_parameters = [fitting.parse_free(text, spec) for text in free]
+        training = fitting.drive_targets(_imported_drives(drives or [], quiet), method.value)
+        if targets is not None:
+            training += fitting.published_targets(_target_rows(targets), resolve_cycle, str(targets))
+        validation = fitting.drive_targets(_imported_drives(validate_on or [], quiet), method.value)
+        if not training:
+            raise ConfigError("a fit needs targets: --drives or --targets")
+        target = out if out is not None else Path("outputs") / f"{config_path.stem}-fit"
+        check_writable(target)
+        with _noting_compiles(Executor.compiled, quiet):
+            result = fitting.fit(spec, free_parameters, training, validation)
+            if folds is not None:
+                result.folds = fitting.cross_validate(spec, free_parameters, training, folds)
+        files = fit_files(result, config_path.read_text(encoding="utf-8"), config_path.stem,
+                          _data_name(drives, targets), _data_name(validate_on, None), plots=not no_plots)  # fmt: skip
+        written = write_folder(target, files, force=force)
+    except EvsimError as exc:
+        _fail(str(exc), exc.exit_code)
+    _note_written(target, written, quiet)
+    if not quiet:
+        rows = [[p.path, f"{p.start:.6g}", f"{v:.6g}", "n/a" if s != s else f"{s:.3g}"]
+                for p, v, s in zip(result.free, result.fitted, result.std, strict=True)]  # fmt: skip
+        typer.echo(tabulate(rows, headers=["parameter", "start", "fitted", "uncertainty"], disable_numparse=True))
+        typer.echo(f"RMS error, training {result.rms_pct('training', 'before'):.2f} % -> "
+                   f"{result.rms_pct('training', 'after'):.2f} %"
+                   + (f"; validation {result.rms_pct('validation', 'before'):.2f} % -> "
+                      f"{result.rms_pct('validation', 'after'):.2f} %" if result.validation else ""))  # fmt: skip
+        typer.echo(f"{result.evaluations} model evaluations in {result.seconds:.1f} s; wrote {target}/")
+    if not result.trustworthy:
+        for problem in ([] if result.converged else [f"did not converge: {result.message}"]) + result.warnings:
+            typer.echo(f"evsim: fit not to trust as it is: {problem}", err=True)
+        raise typer.Exit(1)
+
+
+def _target_rows(path: Path) -> list[dict]:
+    """A --targets file's rows: a YAML list of mappings, or a CSV with a header."""
+    import csv
+
+    if path.suffix.lower() in (".yaml", ".yml"):
+        data = read_yaml(path)
+        if not isinstance(data, list) or not all(isinstance(row, dict) for row in data):
+            raise ConfigError(f"{path}: expected a list of targets (cycle, method, quantity, value, optional weight)")
+        return data
+    text = resources.read_text(path, 1_000_000, "targets CSV", ConfigError, encoding="utf-8-sig")
+    lines = [line for line in text.splitlines() if line.strip() and not line.lstrip().startswith("#")]
+    return list(csv.DictReader(lines))
+
+
+def _data_name(paths: list[Path] | None, targets: Path | None) -> str:
+    """A short name of the data a fit used: the drives' names (first and last of many), the targets file."""
+    from evcli.inputs import drive_logs
+    from evcli.outputs.batch_report import drive_category
+
+    parts = []
+    groups: dict[str, list[str]] = {}
+    for path in drive_logs.drives_in(paths or [])[0]:
+        name = drive_logs.log_stem(path)
+        groups.setdefault(drive_category(name), []).append(name)
+    for names in groups.values():  # by category (a name without its number), each as a run of names
+        parts.append(", ".join(names) if len(names) <= 3 else f"{names[0]} to {names[-1]} ({len(names)} drives)")
+    if targets is not None:
+        parts.append(targets.name)
+    return " and ".join(parts) or "nothing"
 
 
 @app.command()

@@ -45,7 +45,7 @@ import numpy as np
 from evcli import units
 from evcli.errors import CycleError
 from evcli.inputs import tracks
-from evcli.inputs.cycles import MAX_AUX_POWER_W, MEASURED_COLUMNS, DriveCycle, parse_cycle_text
+from evcli.inputs.cycles import MAX_AUX_POWER_W, MEASURED_COLUMNS, DriveCycle, load_cycle_csv, parse_cycle_text
 from evcli.inputs.resources import read_input
 
 MAX_LOG_BYTES = 512_000_000  # a day of 10 Hz logging of 50 channels is about 300 MB uncompressed
@@ -463,10 +463,19 @@ def import_log(path: Path, name: str, choices: list[ColumnChoice] = (), discharg
     return tracks.track_to_cycle(tracks.read_track(path), name, smooth_m, smooth_s)
 
 
+def is_measured_cycle(path: Path) -> bool:
+    """Whether ``path`` is a cycle CSV a vehicle log was imported into (it has measured columns)."""
+    header = _header_line(path) if path.is_file() and not path.name.lower().endswith(".gz") else None
+    return header is not None and "measured_energy_j" in [cell.strip() for cell in _split(header)]
+
+
 def drive_cycle_of(path: Path) -> DriveCycle:
     """The cycle ``evsim cycles import LOG`` writes for a logged drive, with its defaults, as
     ``--cycle`` reads it back (through the CSV text, so that number for number it is the same
-    cycle whether it is run from the file or straight from the log)."""
+    cycle whether it is run from the file or straight from the log); a cycle imported already
+    is read as it is."""
+    if is_measured_cycle(path):
+        return load_cycle_csv(path)
     name = log_stem(path)
     target = Path(f"{name}-cycle.csv")
     return parse_cycle_text(target, tracks.cycle_csv(import_log(path, name), path.name, target), name)
@@ -483,7 +492,7 @@ def drives_in(paths: list[Path]) -> tuple[list[Path], list[str]]:
             continue
         found = sorted(p for p in path.iterdir() if p.is_file() and p.name.lower().endswith((".csv", ".csv.gz")))
         for candidate in found:
-            if is_drive_log(candidate, []):
+            if is_drive_log(candidate, []) or is_measured_cycle(candidate):
                 drives.append(candidate)
             else:
                 notes.append(f"{candidate}: no battery voltage or current column: not a logged drive, skipped")

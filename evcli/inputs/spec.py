@@ -840,7 +840,11 @@ def read_yaml(path: Path | str) -> Any:
     """Parse a YAML file evsim reads (a config or a sweep) with the guarded safe loader: size limit,
     no object-constructing tags, duplicate keys and alias bombs refused; errors are one line."""
     path = Path(path)
-    text = read_text(path, MAX_CONFIG_BYTES, "YAML", ConfigError)
+    return read_yaml_text(read_text(path, MAX_CONFIG_BYTES, "YAML", ConfigError), path)
+
+
+def read_yaml_text(text: str, path: Path | str) -> Any:
+    """:func:`read_yaml` of text already read (``path`` names it in the errors)."""
     try:
         return yaml.load(text, Loader=_UniqueKeyLoader)  # a SafeLoader subclass: no tag constructs an object
     except yaml.MarkedYAMLError as exc:

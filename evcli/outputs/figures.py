@@ -396,6 +396,24 @@ def measured_error_figure(rows: list[dict]) -> bytes:
     return _png(fig)
 
 
+def fit_figure(rows: list[dict]) -> bytes:
+    """Each target's error before and after a fit, the training targets and the validation ones
+    in panels apart (``fit_report._target_rows``)."""
+    sets = [name for name in ("training", "validation") if any(r["set"] == name for r in rows)]
+    height_in = 2.6 + 2.2 * len(sets)
+    fig, axes = _figure("Each target's error, before and after the fit", rows=len(sets), height_in=height_in)
+    for ax, name in zip(axes, sets, strict=True):
+        mine = [r for r in rows if r["set"] == name]
+        x = np.arange(len(mine))
+        ax.scatter(x, [r["error_before_pct"] for r in mine], color="#7f7f7f", marker="o", s=20, label="before")
+        ax.scatter(x, [r["error_after_pct"] for r in mine], color="#d62728", marker="D", s=20, label="after")
+        ax.axhline(0.0, color="black", linewidth=0.5)
+        ax.set_ylabel(f"{name}: error [%]")
+        ax.legend(**LEGEND)
+    axes[-1].set_xlabel("target (in the order of fit.md's table)")
+    return _png(fig)
+
+
 SWEEP_METRICS = ("consumption_kwh_per_100km", "range_km")
 
 # a spec field's unit from the end of its name (longest first); a compound unit (``_w_per_nm2``)
