@@ -2,11 +2,11 @@
 the table of docs/validation.md ("Measured drives"), the error's correlation with the mean speed,
 and the times of the import and the batch. Asserts nothing.
 
-    python benchmarks/measured_drives.py PATH/TO/bmw-i3-trips
+    python benchmarks/measured_drives.py PATH/TO/bmw-i3-trips [CONFIG]
 
 The folder is TU Munich's "Battery and Heating Data in Real Driving Cycles" (Steinstraeter,
 Buberger, Trifonov, IEEE DataPort 2020), or any folder of vehicle logs `evsim cycles import`
-reads. The config is run as it is: predicted, not fitted.
+reads. CONFIG (default configs/i3_2014.yaml) is run as it is.
 """
 
 from __future__ import annotations
@@ -48,22 +48,23 @@ def timed(command: list[str], cwd: Path) -> float:
 
 
 def main() -> None:
-    if len(sys.argv) != 2:
+    if len(sys.argv) not in (2, 3):
         sys.exit(__doc__)
     trips = Path(sys.argv[1]).resolve()
+    config = Path(sys.argv[2]).resolve() if len(sys.argv) == 3 else REPO / "configs" / "i3_2014.yaml"
     evsim = [sys.executable, "-m", "evcli"]
     with tempfile.TemporaryDirectory() as tmp:
         work = Path(tmp)
         an_hour_of_10_hz_log(work / "hour.csv")
         imports = [timed([*evsim, "cycles", "import", "hour.csv", "--force", "-q"], work) for _ in range(3)]
-        batch = [*evsim, "batch", str(REPO / "configs" / "i3_2014.yaml"), "--drives", str(trips), "--out", "batch",
+        batch = [*evsim, "batch", str(config), "--drives", str(trips), "--out", "batch",
                  "--force", "--quiet", "--allow-invalid"]  # fmt: skip
         batch_s = timed(batch, work)
         with open(work / "batch" / "measured.csv", newline="") as file:
             rows = list(csv.DictReader(file))
         summary = (work / "batch" / "summary.md").read_text()
     print(f"import of an hour of a 10 Hz log ({HOUR_COLUMNS} columns), median of 3: {statistics.median(imports):.2f} s")
-    print(f"evsim batch configs/i3_2014.yaml --drives {trips.name}/: {len(rows)} drives, with figures, {batch_s:.1f} s")
+    print(f"evsim batch {config.name} --drives {trips.name}/: {len(rows)} drives, with figures, {batch_s:.1f} s")
     print()
     print(summary[summary.index("## Measured drives") :].strip())
     speed = np.array([float(r["mean_speed_kmh"]) for r in rows])
