@@ -151,11 +151,21 @@ def load_drive(path: str | Path) -> DriveCycle:
     return drive_cycle_of(Path(path))
 
 
-def fit(spec, free, drives=(), validate=(), targets=(), method: str = "backward", folds: int | None = None):
+def fit(
+    spec,
+    free,
+    drives=(),
+    validate=(),
+    targets=(),
+    method: str = "backward",
+    folds: int | None = None,
+    objective: str = "energy",
+):
     """Calibrate ``spec`` (``evsim fit``): ``free`` maps each spec path the fit may move to its
     bounds (``(low, high)``, or None for the field's own); ``drives`` and ``validate`` are
     measured drives (paths of logs or of imported cycles, or cycles from :func:`load_drive`);
-    ``targets`` published figures (dicts of cycle, method, quantity, value, optional weight).
+    ``targets`` published figures (dicts of cycle, method, quantity, value, optional weight);
+    ``objective`` "energy" (a drive's terminal energy) or "bands" (its energy in each speed band).
     Returns a ``studies.fit.FitResult``: ``.spec`` the fitted spec, ``.to_pandas()`` the
     parameters, ``.errors_pct(set, when)`` and ``.rms_pct(set, when)`` how well."""
     from evcli.studies import fit as fitting
@@ -165,9 +175,9 @@ def fit(spec, free, drives=(), validate=(), targets=(), method: str = "backward"
         raise ConfigError(f"free: {short_repr(free)}: expected a mapping of spec paths to (low, high) or None")
     parameters = [fitting.parse_free(path if bounds is None else f"{path}={bounds[0]}:{bounds[1]}", spec)
                   for path, bounds in free.items()]  # fmt: skip
-    training = fitting.drive_targets(_drives(drives), method)
+    training = fitting.drive_targets(_drives(drives), method, objective)
     training += fitting.published_targets(list(targets), _cycle, "targets")
-    result = fitting.fit(spec, parameters, training, fitting.drive_targets(_drives(validate), method))
+    result = fitting.fit(spec, parameters, training, fitting.drive_targets(_drives(validate), method, objective))
     if folds is not None:
         result.folds = fitting.cross_validate(spec, parameters, training, folds)
     return result

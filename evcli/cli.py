@@ -702,6 +702,15 @@ def fit(
     method: Annotated[
         Method, typer.Option("--method", help="The method whose terminal energy a drive is compared with.")
     ] = Method.backward,
+    objective: Annotated[
+        str,
+        typer.Option(
+            "--objective",
+            metavar="energy|bands",
+            help="A drive's target: its terminal energy, or its "
+            "energy in each speed band (standstill, below 50, 50-90, above 90 km/h).",
+        ),
+    ] = "energy",
     folds: Annotated[
         int | None, typer.Option("--folds", metavar="K", help="K-fold cross-validation over the training targets.")
     ] = None,
@@ -723,10 +732,10 @@ def fit(
         config_path = resources.config_path(config)
         spec = load_spec(config_path)
         free_parameters = [fitting.parse_free(text, spec) for text in free]
-        training = fitting.drive_targets(_imported_drives(drives or [], quiet), method.value)
+        training = fitting.drive_targets(_imported_drives(drives or [], quiet), method.value, objective)
         if targets is not None:
             training += fitting.published_targets(_target_rows(targets), resolve_cycle, str(targets))
-        validation = fitting.drive_targets(_imported_drives(validate_on or [], quiet), method.value)
+        validation = fitting.drive_targets(_imported_drives(validate_on or [], quiet), method.value, objective)
         if not training:
             raise ConfigError("a fit needs targets: --drives or --targets")
         target = out if out is not None else Path("outputs") / f"{config_path.stem}-fit"

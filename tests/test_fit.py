@@ -12,7 +12,7 @@ import evcli
 from evcli.errors import ConfigError
 from evcli.inputs.cycles import resolve_cycle
 from evcli.inputs.spec import load_spec
-from evcli.studies.fit import Target, drive_targets, fit, parse_free
+from evcli.studies.fit import Target, band_times_s, drive_targets, fit, parse_free
 from evcli.studies.run import run_vehicle
 from tests.conftest import FOCUS_YAML, invoke
 
@@ -26,6 +26,13 @@ def as_measured(cycle, energy_kwh: float, name: str):
     """A cycle with a measured terminal energy: a running energy ending at ``energy_kwh``."""
     return replace(cycle, name=name, measured={"measured_energy_j": np.linspace(0.0, energy_kwh * 3.6e6,
                                                                                  len(cycle.time_s))})  # fmt: skip
+
+
+def write_measured_cycle(path, cycle, energy_j) -> None:
+    """A cycle CSV with a measured running energy, as `evsim cycles import` writes a vehicle log."""
+    columns = zip(cycle.time_s.tolist(), cycle.speed_mps.tolist(), np.asarray(energy_j).tolist(), strict=True)
+    lines = ["time_s,speed_mps,measured_energy_j"] + [f"{t!r},{v!r},{e!r}" for t, v, e in columns]
+    path.write_text("\n".join(lines) + "\n")
 
 
 @pytest.fixture(scope="module")
@@ -149,10 +156,7 @@ def test_the_cli_fits_to_a_folder_of_drives_and_reports_on_another(tmp_path, foc
             cycle = resolve_cycle(name)
             energy_kwh = run_vehicle(truth, "t", cycle, ("backward",)).summary("backward")["net_terminal_energy_kwh"]
             ramp_j = np.linspace(0.0, energy_kwh * 3.6e6, len(cycle.time_s))
-            lines = ["time_s,speed_mps,measured_energy_j"]
-            lines += [f"{t!r},{v!r},{e!r}" for t, v, e in zip(cycle.time_s.tolist(), cycle.speed_mps.tolist(),
-                                                             ramp_j.tolist(), strict=True)]  # fmt: skip
-            (tmp_path / folder / f"{name}-cycle.csv").write_text("\n".join(lines) + "\n")
+            write_measured_cycle(tmp_path / folder / f"{name}-cycle.csv", cycle, ramp_j)
     out = tmp_path / "fit"
     result = invoke("fit", FOCUS_YAML, "--free", "auxiliaries.power_w=0:2000", "--drives", tmp_path / "train",
                     "--validate", tmp_path / "check", "--out", out)  # fmt: skip
@@ -164,3 +168,52 @@ def test_the_cli_fits_to_a_folder_of_drives_and_reports_on_another(tmp_path, foc
     bad = invoke("fit", FOCUS_YAML, "--free", "body.mass", "--drives", tmp_path / "train", "--out", tmp_path / "x")
     assert bad.exit_code == 2 and bad.stderr.strip().splitlines()[-1].startswith("evsim: error: --free body.mass:")
     assert not (tmp_path / "x").exists()
+
+
+def test_a_fit_that_does_not_converge_is_written_and_marked(tmp_path, focus, known_drives, monkeypatch):
+    """Allowed a single evaluation, least squares stops short: the fit says so (exit 1) and still
+    writes what it found, marked as not to trust."""
+    import json
+
+    import evcli.studies.fit as fitting
+
+    monkeypatch.setattr(fitting, "MAX_EVALUATIONS", 1)
+    free = [parse_free("auxiliaries.power_w=0:2000", focus), parse_free("road_load.drag_coefficient=0.15:0.45", focus)]
+    result = fit(focus, free, drive_targets(known_drives, "backward"))
+    assert not result.converged and not result.trustworthy
+    drives = tmp_path / "drives"
+    drives.mkdir()
+    for cycle in known_drives[:3]:
+        write_measured_cycle(drives / f"{cycle.name}-cycle.csv", cycle, cycle.measured["measured_energy_j"])
+    out = tmp_path / "fit"
+    run = invoke("fit", FOCUS_YAML, "--free", "auxiliaries.power_w=0:2000", "--drives", drives, "--out", out,
+                 "--no-plots")  # fmt: skip
+    assert run.exit_code == 1 and "fit not to trust as it is: did not converge" in run.stderr
+    document = json.loads((out / "fit.json").read_text())
+    assert document["converged"] is False and document["trustworthy"] is False
+    assert "**Not a fit to trust as it is.**" in (out / "fit.md").read_text()
+
+
+def test_a_fit_to_each_speed_band_of_real_drives_recovers_them(focus):
+    """Drives whose measured running energy is the truth's own trace (no noise): fitted band by
+    band (a target for each band a drive has time in, its error relative to the drive's whole
+    energy), the auxiliary load and the drag come back to 1e-5."""
+    from evcli.studies.measured import simulated_running_j
+
+    truth = focus.with_values(TRUTH)
+    drives = []
+    for name in ("udds", "hwfet", "us06"):
+        cycle = resolve_cycle(name)
+        trace = run_vehicle(truth, "truth", cycle, ("backward",)).trace("backward")
+        drives.append(replace(cycle, name=name, measured={"measured_energy_j": simulated_running_j(cycle, trace)}))
+    targets = drive_targets(drives, "backward", "bands")
+    expected = [f"{d.name} {band}" for d in drives for band, seconds in band_times_s(d).items() if seconds > 0]
+    assert [t.name for t in targets] == expected and len(expected) >= 9  # 3 drives, up to 4 bands each
+    for drive in drives:  # each drive's bands sum to its whole energy
+        mine = [t.value for t in targets if t.cycle is drive]
+        assert sum(mine) == pytest.approx(drive.measured["measured_energy_j"][-1] / 3.6e6, rel=1e-12)
+    free = [parse_free("auxiliaries.power_w=0:2000", focus), parse_free("road_load.drag_coefficient=0.15:0.45", focus)]
+    result = fit(focus, free, targets)
+    for parameter, value in zip(free, result.fitted, strict=True):
+        assert value == pytest.approx(TRUTH[parameter.path], rel=1e-5)
+    assert result.rms_pct("training", "after") < 1e-4

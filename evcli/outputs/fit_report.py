@@ -116,8 +116,9 @@ def fit_markdown(result: FitResult, config_name: str, training_name: str, valida
     lines += [
         "## What was fitted",
         "",
-        f"The objective: the sum of the squared weighted relative errors (model / target - 1) of the training "
-        f"targets ({', '.join(quantities)}), least squares within the bounds (scipy.optimize.least_squares, "
+        f"The objective: the sum of the squared weighted relative errors of the training targets "
+        f"({', '.join(quantities)}): (model - target) / target, a speed band's relative to its drive's whole "
+        f"measured energy; least squares within the bounds (scipy.optimize.least_squares, "
         f"trust-region reflective). Weights: {_weights_text(r)}. Uncertainty: the standard uncertainty from the "
         "Jacobian at the optimum, cov = s^2 (J^T J)^-1, s^2 the residuals' variance (sum of squares over m - n): "
         "a 68 % interval if the model's error were random and independent between targets.",

@@ -31,6 +31,7 @@ from evcli.engine.simulation import DEFAULT_EXECUTOR, cycle_grid, simulate
 from evcli.errors import ConfigError, SweepError
 from evcli.inputs.cycles import DriveCycle
 from evcli.inputs.spec import VehicleSpec
+from evcli.studies.measured import SPEED_BANDS_KMH, band_energies_kwh, band_of_intervals, simulated_running_j
 from evcli.studies.sweep import parse_vary
 
 CORRELATED = 0.95  # above this, two parameters are not told apart by the data
@@ -38,6 +39,8 @@ FLAT = 1e-6  # a singular value this small against the largest: a direction the 
 STEP_FRAC = 1e-6  # the finite-difference step, a fraction of the parameter's range (or of its value)
 MAX_EVALUATIONS = 100  # least squares' function evaluations before it is called unconverged
 DRIVE_QUANTITY = "net_terminal_energy_kwh"  # what a measured drive's energy is compared with
+BAND_PREFIX = "terminal_energy_kwh:"  # a drive's terminal energy in one speed band (studies.measured)
+OBJECTIVES = ("energy", "bands")
 
 
 @dataclass(frozen=True)
@@ -58,9 +61,14 @@ class Target:
     name: str
     cycle: DriveCycle
     method: str
-    quantity: str
+    quantity: str  # a summary key, or BAND_PREFIX + a speed band's name (a drive's energy in that band)
     value: float
     weight: float = 1.0
+    scale: float | None = None  # what the error is relative to (None: the value itself)
+
+    @property
+    def relative_to(self) -> float:
+        return self.value if self.scale is None else self.scale
 
 
 @dataclass
@@ -91,7 +99,8 @@ class FitResult:
         if not targets:
             return np.empty(0)
         values = (self.before if when == "before" else self.after)[which]
-        return (values / np.array([t.value for t in targets]) - 1.0) * units.PCT_PER_FRAC
+        goal = np.array([t.value for t in targets])
+        return (values - goal) / np.array([t.relative_to for t in targets]) * units.PCT_PER_FRAC
 
     def rms_pct(self, which: str, when: str) -> float:
         errors = self.errors_pct(which, when)
@@ -166,8 +175,12 @@ def _field_bounds(spec: VehicleSpec, path: str) -> tuple[float, float]:
     return low, high
 
 
-def drive_targets(cycles: list[DriveCycle], method: str) -> list[Target]:
-    """Each measured drive's terminal energy as a target (weight 1)."""
+def drive_targets(cycles: list[DriveCycle], method: str, objective: str = "energy") -> list[Target]:
+    """Each measured drive's terminal energy as a target (weight 1); with ``objective`` "bands",
+    its energy in each speed band it has time in instead, each error relative to the drive's
+    whole energy (a band's own may be near zero, or negative where it regenerates)."""
+    if objective not in OBJECTIVES:
+        raise ConfigError(f"objective {objective!r}: expected one of {', '.join(OBJECTIVES)}")
     targets = []
     for cycle in cycles:
         measured = cycle.measured or {}
@@ -178,9 +191,22 @@ def drive_targets(cycles: list[DriveCycle], method: str) -> list[Target]:
         value = float(energy_j[-1] - energy_j[0]) / units.J_PER_KWH
         if not value > 0.0:
             raise ConfigError(f"{cycle.name}: the measured terminal energy is {value:.4g} kWh; a fit compares "
-                              "relative errors, so a target must be positive")  # fmt: skip
-        targets.append(Target(cycle.name, cycle, method, DRIVE_QUANTITY, value))
+                              "relative errors, so a drive must use energy")  # fmt: skip
+        if objective == "energy":
+            targets.append(Target(cycle.name, cycle, method, DRIVE_QUANTITY, value))
+            continue
+        time_in = band_times_s(cycle)
+        for band, energy_kwh in band_energies_kwh(cycle, energy_j - energy_j[0]).items():
+            if time_in[band] > 0.0:
+                targets.append(Target(f"{cycle.name} {band}", cycle, method, BAND_PREFIX + band, energy_kwh,
+                                      scale=value))  # fmt: skip
     return targets
+
+
+def band_times_s(cycle: DriveCycle) -> dict[str, float]:
+    band = band_of_intervals(cycle.speed_mps * units.KMH_PER_MPS)
+    interval_s = np.diff(cycle.time_s)
+    return {name: float(interval_s[band == b].sum()) for b, (name, _) in enumerate(SPEED_BANDS_KMH)}
 
 
 class Model:
@@ -206,9 +232,16 @@ class Model:
         for (_, method), members in groups.items():
             cycle = targets[members[0]].cycle
             grid = cycle_grid(method, cycle, self.spec.simulation.time_step_s)
-            summary = simulate(method, vehicle, driver, grid, keep_traces=False, executor=self.executor).summary
+            by_band = any(targets[i].quantity.startswith(BAND_PREFIX) for i in members)
+            result = simulate(method, vehicle, driver, grid, keep_traces=by_band, executor=self.executor)
+            bands = [band_energies_kwh(cycle, simulated_running_j(cycle, result.trace_of(j)))
+                     for j in range(count)] if by_band else []  # fmt: skip
             for i in members:
-                out[:, i] = summary[targets[i].quantity]
+                quantity = targets[i].quantity
+                if quantity.startswith(BAND_PREFIX):
+                    out[:, i] = [b[quantity.removeprefix(BAND_PREFIX)] for b in bands]
+                else:
+                    out[:, i] = result.summary[quantity]
             self.batches += 1
             self.variants += count
         return out
@@ -230,10 +263,12 @@ def check_targets(model: Model, targets: list[Target]) -> None:
 
 
 def residuals(values: np.ndarray, targets: list[Target]) -> np.ndarray:
-    """Each target's weighted relative error (values: the model's, (..., targets))."""
+    """Each target's weighted relative error, (model - target) / what it is relative to (the
+    target itself, or a band's drive's whole energy); values: the model's, (..., targets)."""
     goal = np.array([t.value for t in targets])
+    relative_to = np.array([t.relative_to for t in targets])
     weight = np.array([t.weight for t in targets])
-    return weight * (values / goal - 1.0)
+    return weight * (values - goal) / relative_to
 
 
 def fit(spec: VehicleSpec, free: list[FreeParameter], training: list[Target], validation: list[Target] = (),

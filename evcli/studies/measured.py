@@ -95,6 +95,19 @@ def running_energy_j(time_s: np.ndarray, power_w: np.ndarray) -> np.ndarray:
     return np.concatenate(([0.0], np.cumsum(power_w[1:] * np.diff(time_s))))
 
 
+def band_energies_kwh(cycle, running_j: np.ndarray) -> dict[str, float]:
+    """A running energy at the cycle's samples split by speed band (:func:`band_of_intervals`),
+    band -> kWh; the bands sum to the whole."""
+    band = band_of_intervals(cycle.speed_mps * units.KMH_PER_MPS)
+    step_j = np.diff(running_j)
+    return {name: float(step_j[band == b].sum() / units.J_PER_KWH) for b, (name, _) in enumerate(SPEED_BANDS_KMH)}
+
+
+def simulated_running_j(cycle, trace: dict[str, np.ndarray]) -> np.ndarray:
+    """A trace's running terminal energy read at the cycle's samples  [J]."""
+    return np.interp(cycle.time_s, trace["time_s"], running_energy_j(trace["time_s"], trace["battery_power_w"]))
+
+
 def compare(cycle, traces: dict[str, dict[str, np.ndarray]], summaries: dict[str, dict]) -> MeasuredComparison | None:
     """The comparison of a cycle's measurements with each method's trace and summary; None when
     the cycle measured no terminal energy."""
@@ -106,8 +119,9 @@ def compare(cycle, traces: dict[str, dict[str, np.ndarray]], summaries: dict[str
     band = band_of_intervals(speed_kmh)
     interval_s = np.diff(time_s)
     interval_m = 0.5 * (cycle.speed_mps[1:] + cycle.speed_mps[:-1]) * interval_s
-    simulated_j = {m: np.interp(time_s, t["time_s"], running_energy_j(t["time_s"], t["battery_power_w"]))
-                   for m, t in traces.items()}  # fmt: skip
+    simulated_j = {m: simulated_running_j(cycle, t) for m, t in traces.items()}
+    measured_bands = band_energies_kwh(cycle, measured_j)
+    simulated_bands = {m: band_energies_kwh(cycle, e) for m, e in simulated_j.items()}
     bands = []
     for b, (name, _) in enumerate(SPEED_BANDS_KMH):
         inside = band == b
@@ -115,10 +129,10 @@ def compare(cycle, traces: dict[str, dict[str, np.ndarray]], summaries: dict[str
             "band": name,
             "time_s": float(interval_s[inside].sum()),
             "distance_km": float(interval_m[inside].sum() / units.M_PER_KM),
-            "measured_kwh": float(np.diff(measured_j)[inside].sum() / units.J_PER_KWH),
+            "measured_kwh": measured_bands[name],
         }
-        for m, energy_j in simulated_j.items():
-            row[f"{m}_kwh"] = float(np.diff(energy_j)[inside].sum() / units.J_PER_KWH)
+        for m in simulated_j:
+            row[f"{m}_kwh"] = simulated_bands[m][name]
         bands.append(row)
     soc_drop = {m: s["initial_soc_pct"] - s["final_soc_pct"] for m, s in summaries.items()}
     if "measured_soc_pct" in measured:
