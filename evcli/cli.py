@@ -665,6 +665,16 @@ def diff(
         raise typer.Exit(1)
 
 
+class FitMethod(StrEnum):
+    backward = "backward"
+    forward = "forward"
+
+
+class Objective(StrEnum):
+    energy = "energy"
+    bands = "bands"
+
+
 @app.command()
 def fit(
     config: ConfigArgument,
@@ -700,17 +710,16 @@ def fit(
         ),
     ] = None,
     method: Annotated[
-        Method, typer.Option("--method", help="The method whose terminal energy a drive is compared with.")
-    ] = Method.backward,
+        FitMethod, typer.Option("--method", help="The method whose terminal energy a drive is compared with.")
+    ] = FitMethod.backward,
     objective: Annotated[
-        str,
+        Objective,
         typer.Option(
             "--objective",
-            metavar="energy|bands",
-            help="A drive's target: its terminal energy, or its "
-            "energy in each speed band (standstill, below 50, 50-90, above 90 km/h).",
+            help="A drive's target: its terminal energy, or its energy in each speed band (standstill, below 50, "
+            "50-90, above 90 km/h).",
         ),
-    ] = "energy",
+    ] = Objective.energy,
     folds: Annotated[
         int | None, typer.Option("--folds", metavar="K", help="K-fold cross-validation over the training targets.")
     ] = None,
@@ -721,21 +730,20 @@ def fit(
 ) -> None:
     """Fit free parameters of CONFIG to measured drives (their terminal energy) or published
     figures by least squares within bounds; write fit.md, fit.json, fit_errors.png and
-    CONFIG-fitted.yaml into OUT (default outputs/<config>-fit). Exit 1 when the fit did not
-    converge or the data cannot tell the free parameters apart (written, marked), 2 on bad input."""
+    CONFIG-fitted.yaml into OUT (default outputs/<config>-fit). Exit 1 when the fit is not to trust
+    as it is: it did not converge, the data cannot tell free parameters apart, or one ended at a
+    bound (written, marked); 2 on bad input."""
     from evcli.outputs.fit_report import fit_files
     from evcli.studies import fit as fitting
 
-    if method is Method.both:
-        _fail("evsim fit: --method backward or forward (a fit compares one method's figures)")
     try:
         config_path = resources.config_path(config)
         spec = load_spec(config_path)
         free_parameters = [fitting.parse_free(text, spec) for text in free]
-        training = fitting.drive_targets(_imported_drives(drives or [], quiet), method.value, objective)
+        training = fitting.drive_targets(_imported_drives(drives or [], quiet), method.value, objective.value)
         if targets is not None:
             training += fitting.published_targets(_target_rows(targets), resolve_cycle, str(targets))
-        validation = fitting.drive_targets(_imported_drives(validate_on or [], quiet), method.value, objective)
+        validation = fitting.drive_targets(_imported_drives(validate_on or [], quiet), method.value, objective.value)
         if not training:
             raise ConfigError("a fit needs targets: --drives or --targets")
         target = out if out is not None else Path("outputs") / f"{config_path.stem}-fit"
