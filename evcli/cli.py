@@ -25,7 +25,14 @@ from evcli.engine.executors import COMPILE_NOTICE, EXECUTORS
 from evcli.errors import ConfigError, EvsimError, SweepError
 from evcli.inputs import resources, tracks
 from evcli.inputs.cycles import ALIASES, bundled_cycle_names, resolve_cycle
-from evcli.inputs.spec import flatten_spec, load_spec, plausibility_warnings, read_yaml, spec_from_mapping
+from evcli.inputs.spec import (
+    defaulted_paths,
+    flatten_spec,
+    load_spec,
+    plausibility_warnings,
+    read_yaml,
+    spec_from_mapping,
+)
 from evcli.outputs.folders import (
     Outcome,
     check_import_target,
@@ -825,9 +832,11 @@ def validate(
             continue
         _warn_about(spec, str(path))
         if not quiet:
-            typer.echo(f"# {path}: valid (sha256 {spec.content_hash()[:12]})")
+            typer.echo(f"# {path}: valid (sha256 {spec.content_hash()[:12]}); '# default': not in the config, "
+                       "the default of docs/config.md")  # fmt: skip
+            defaulted = defaulted_paths(spec, read_yaml(path))
             for key, value in flatten_spec(spec).items():
-                typer.echo(f"{key}: {value}")
+                typer.echo(f"{key}: {value}" + ("  # default" if key in defaulted else ""))
     if failed:
         raise typer.Exit(2)
 

@@ -48,8 +48,9 @@ def test_the_wall_figures_are_the_battery_figures_through_the_charger(focus, cha
 
 
 def test_a_config_without_a_charger_gives_no_wall_figure_and_stays_valid(focus, tmp_path):
+    """`charger: null` (a charger left out takes the default: tests/test_spec_sheet.py)."""
     data = focus.model_dump(mode="json")
-    del data["charger"]
+    data["charger"] = None
     path = tmp_path / "no-charger.yaml"
     path.write_text(yaml.safe_dump(data))
     result = invoke("run", path, "--cycle", "udds", "--out", tmp_path / "out")

@@ -8,7 +8,7 @@ from typing import get_args, get_origin
 from pydantic import BaseModel
 
 from evcli.inputs.resources import config_path
-from evcli.inputs.spec import KINDS, VehicleSpec, flatten_spec, load_spec, section_model
+from evcli.inputs.spec import DEFAULTS, KINDS, VehicleSpec, flatten_spec, load_spec, section_model
 
 HEADER = """# The vehicle config
 
@@ -36,6 +36,12 @@ has the paper's constants (it is the paper's car); the Leaf's and the Bolt's cop
 is the paper's scaled to the same share of peak power at peak torque, and the i3 takes the
 paper's constants as they are. Each config says so beside the value.
 [validation.md](validation.md) sets their UDDS and HWFET figures beside the published labels.
+
+A config gives what only the car can say: its mass, road load, wheels (`radius_m`, or `tyre`
+as an ISO size such as `215/55R17`), gear ratio, motor (ratings, and its loss data: a default loss
+model for a motor known only by its ratings is not there yet) and pack (`capacity_kwh` with
+`nominal_voltage_v`, for the internal-resistance kind). Everything else has a default, below;
+`evsim validate` prints the resolved spec with `# default` beside every value the config did not give.
 
 Cross-field checks: `regen.fade_full_speed_kmh >= fade_zero_speed_kmh`;
 `soc_min_pct < soc_max_pct`; `initial_soc_pct` inside the window; `min_voltage_v` in
@@ -90,6 +96,9 @@ def config_reference_markdown() -> str:
     focus = load_spec(config_path("focus"))
     values = flatten_spec(focus)
     lines = [HEADER, "| field | bounds | focus.yaml | meaning |", "|---|---|---|---|"]
+    defaults = ["", "## Defaults", "", "What a config may leave out: each is an assumption about what is not the car, the "
+                "same as the bundled configs make.", "", "| field | default | why |", "|---|---|---|",
+                *(f"| {', '.join(f'`{f}`' for f in fields)} | {value} | {why} |" for fields, value, why in DEFAULTS)]  # fmt: skip
     for name, field in VehicleSpec.model_fields.items():
         if name in KINDS:
             lines += _rows(name, type(getattr(focus, name)), values)
@@ -102,7 +111,7 @@ def config_reference_markdown() -> str:
             if kind != getattr(focus, section).kind:
                 lines += ["", f"### `{section}.kind: {kind}`", "", model.__doc__.strip(), ""]
                 lines += ["| field | bounds | | meaning |", "|---|---|---|---|", *_rows(section, model, {})]
-    return "\n".join(lines) + "\n"
+    return "\n".join(lines + defaults) + "\n"
 
 
 if __name__ == "__main__":

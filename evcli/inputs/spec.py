@@ -12,6 +12,8 @@ from __future__ import annotations
 import difflib
 import hashlib
 import json
+import math
+import re
 import typing
 import unicodedata
 from collections.abc import Mapping
@@ -71,6 +73,10 @@ Percent = Annotated[Number, Field(ge=0, le=100)]
 EfficiencyPct = Annotated[Number, Field(gt=0, le=100)]
 
 
+def _is_number(value) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
+
+
 class SpecModel(BaseModel):
     """Base of every spec model: frozen, unknown keys forbidden, and a copy with changes is
     validated like a config (pydantic's own ``model_copy`` would not check them)."""
@@ -87,6 +93,59 @@ class SpecModel(BaseModel):
             raise ConfigError(_format_error(f"{type(self).__name__}.model_copy", exc.errors()[0])) from None
 
 
+# Defaults for what is not the car (docs/config.md, "Defaults"): each a stated assumption, the same
+# as the bundled configs assume, so that a config from a spec sheet gives only what the car says.
+AIR_DENSITY_KG_M3 = 1.204  # dry air at 20 C and 101.325 kPa (ideal gas, 287.05 J/(kg K))
+TYRE_DEFLECTION = 0.97  # rolling radius / unloaded radius under load (the bundled i3's 3 % assumption)
+TRANSMISSION_EFFICIENCY_PCT = 97.0  # single-speed reduction with differential, 95-98 % typical
+INVERTER_EFFICIENCY_PCT = 97.0  # a traction inverter's, 95-98 % typical
+ROTOR_INERTIA_KG_M2 = 0.05  # the rotor of a 100-150 kW machine
+WHEELS_INERTIA_KG_M2 = 3.0  # four passenger-car wheels with tyres, about 0.75 kg m^2 each
+REGEN_FADE_KMH = (5.0, 15.0)  # no regeneration below 5 km/h, full above 15 km/h
+BRAKE_DECELERATION_MPS2 = 8.0  # a full brake pedal, about 0.8 g on dry asphalt
+AUX_POWER_W = 300.0  # lights, electronics, pumps; no HVAC (dynamometer test conditions)
+MIN_CELL_VOLTAGE_FRAC = 0.72  # the minimum terminal voltage over V_oc: 2.7 V of a 3.75 V lithium-ion cell
+PACK_SAG_AT_PEAK_FRAC = 0.10  # the pack's voltage drop at the motor's peak power, R = 0.1 V^2 / P_max
+CHARGE_C_RATE_PER_H = 2.0  # charge acceptance (regeneration) as a C-rate: 2 C of the capacity, in kW
+SOC_WINDOW_PCT = (5.0, 95.0)  # the usable window a BMS keeps; a drive starts at its top (a full charge)
+PID_DEFAULTS = {"kind": "pid", "kp_per_mps": 0.5, "ki_per_m": 0.2, "kd_s_per_m": 0.02, "feedforward": True}
+CHARGER_EFFICIENCY_PCT = 88.0  # wall to battery, Level 2 at home (VEIC 2014: 85-90 % in field studies)
+TIME_STEP_S = 0.1  # the forward driver's step, stable for every bundled driver
+DEFAULTS = [  # docs/config.md's "Defaults" (written from this list): (fields, or a whole section; value; why)
+    (("road_load.air_density_kg_m3",), f"{AIR_DENSITY_KG_M3}", "dry air at 20 C and 101.325 kPa (ideal gas)"),
+    (("wheels.radius_m",), f"from wheels.tyre: its unloaded radius x {TYRE_DEFLECTION}",
+     "an ISO size's unloaded radius (rim / 2 + width x aspect), 3 % deflected under load (the bundled i3's "
+     "assumption)"),
+    (("wheels.inertia_kg_m2",), f"{WHEELS_INERTIA_KG_M2}",
+     "four passenger-car wheels with tyres, about 0.75 kg m^2 each"),
+    (("transmission.efficiency_pct",), f"{TRANSMISSION_EFFICIENCY_PCT:g}",
+     "a single-speed reduction with differential, 95-98 % typical"),
+    (("motor.inverter_efficiency_pct",), f"{INVERTER_EFFICIENCY_PCT:g}", "a traction inverter's, 95-98 % typical"),
+    (("motor.inertia_kg_m2",), f"{ROTOR_INERTIA_KG_M2}", "the rotor of a 100-150 kW machine"),
+    (("motor.constant_loss_w",), "0", "no loss at zero torque and speed beyond eq. (7)'s terms"),
+    (("regen.fade_zero_speed_kmh", "regen.fade_full_speed_kmh"), f"{REGEN_FADE_KMH[0]:g}, {REGEN_FADE_KMH[1]:g}",
+     "no regeneration below 5 km/h, full above 15 km/h (every bundled config's assumption)"),
+    (("brakes.max_deceleration_mps2",), f"{BRAKE_DECELERATION_MPS2:g}",
+     "a full brake pedal, about 0.8 g on dry asphalt"),
+    (("battery.open_circuit_voltage_v",), "battery.nominal_voltage_v",
+     "the internal-resistance pack's V_oc is constant: its nominal voltage (give one of the two)"),
+    (("battery.internal_resistance_ohm",), f"{PACK_SAG_AT_PEAK_FRAC:g} x V_oc^2 / P_max",
+     "the pack's voltage sags by 10 % at the motor's peak power (the bundled i3's 0.1 ohm at 360 V, 125 kW)"),
+    (("battery.min_voltage_v",), f"{MIN_CELL_VOLTAGE_FRAC} x V_oc", "2.7 V of a 3.75 V lithium-ion cell"),
+    (("battery.max_charge_power_kw",), f"{CHARGE_C_RATE_PER_H:g} C (kW per kWh of capacity)",
+     "a charge acceptance of 2 C, which bounds regeneration"),
+    (("battery.soc_min_pct", "battery.soc_max_pct"), f"{SOC_WINDOW_PCT[0]:g}, {SOC_WINDOW_PCT[1]:g}",
+     "the usable window a BMS keeps"),
+    (("battery.initial_soc_pct",), "battery.soc_max_pct", "a drive starts from a full charge (as a range test does)"),
+    (("auxiliaries.power_w",), f"{AUX_POWER_W:g}", "lights, electronics, pumps; no HVAC (dynamometer test conditions)"),
+    (("driver",), "pid, kp 0.5, ki 0.2, kd 0.02, feed-forward", "the PID every bundled config drives with "
+     "(docs/drive-quality.md)"),
+    (("charger",), f"constant, {CHARGER_EFFICIENCY_PCT:g} %", "wall to battery, Level 2 at home: 85-90 % in field "
+     "studies (VEIC 2014); `charger: null` for none"),
+    (("simulation.time_step_s",), f"{TIME_STEP_S:g}", "the forward step every bundled driver is stable at"),
+]  # fmt: skip
+
+
 class BodySpec(SpecModel):
     mass_kg: Positive = Field(ge=1.0, le=100_000, description="Vehicle test mass (paper Table 1: m)")
 
@@ -98,10 +157,16 @@ class PhysicalRoadLoadSpec(SpecModel):
     drag_coefficient: Positive = Field(le=2.0, description="Aerodynamic drag coefficient C_d (Table 1)")
     frontal_area_m2: Positive = Field(le=30.0, description="Frontal area A_f (Table 1)")
     rolling_resistance_coefficient: NonNegative = Field(le=0.1, description="Rolling resistance C_r (Table 1)")
-    air_density_kg_m3: Positive = Field(le=2.0, description="Air density rho (not in the paper)")
+    air_density_kg_m3: Positive = Field(
+        default=AIR_DENSITY_KG_M3,
+        le=2.0,
+        description="Air density rho (not in the paper; default: dry air at 20 C, 101.325 kPa)",
+    )
 
     # what the trace's aero and rolling columns (and the ledger's work rows) hold for this kind
     TRACE_TERMS: ClassVar[tuple[str, str]] = ("aerodynamic drag", "rolling resistance")
+    # whether the road load already holds the motor's loss at zero torque (physics.powertrain)
+    HOLDS_SPIN_LOSS: ClassVar[bool] = False
 
     def report_rows(self, records) -> list[tuple[str, str]]:
         """The report's rows of this road load (``records``: its SI record, ``physics.components``)."""
@@ -136,6 +201,7 @@ class CoastdownRoadLoadSpec(SpecModel):
     c_lbf_per_mph2: OptionalNumber = Field(default=None, gt=0, le=1, description="Coast-down C [lbf/mph^2]")
 
     TRACE_TERMS: ClassVar[tuple[str, str]] = ("coast-down C v^2", "coast-down A + B v")
+    HOLDS_SPIN_LOSS: ClassVar[bool] = True  # measured with the drivetrain turning (physics.powertrain)
 
     def report_rows(self, records) -> list[tuple[str, str]]:
         """The report's row of this road load, in SI whichever units the config gave (``records``)."""
@@ -164,11 +230,40 @@ class CoastdownRoadLoadSpec(SpecModel):
         return self
 
 
+_TYRE = re.compile(r"^\s*(\d{3})\s*/\s*(\d{2})\s*Z?R\s*(\d{2}(?:\.\d)?)\s*$", re.IGNORECASE)
+
+
+def tyre_radius_m(tyre: str) -> float:
+    """The rolling radius of an ISO metric tyre size (``215/55R17``: width [mm] / aspect ratio [%]
+    R rim diameter [in]): the unloaded radius, rim / 2 + width x aspect, times TYRE_DEFLECTION  [m]."""
+    match = _TYRE.match(tyre)
+    if match is None:
+        raise ValueError(f"tyre {tyre!r}: expected an ISO metric size such as 215/55R17 (width/aspect R rim)")
+    width_mm, aspect_pct, rim_in = float(match.group(1)), float(match.group(2)), float(match.group(3))
+    unloaded_m = (rim_in * 25.4 / 2.0 + width_mm * aspect_pct / 100.0) / 1000.0
+    return unloaded_m * TYRE_DEFLECTION
+
+
 class WheelSpec(SpecModel):
-    radius_m: Positive = Field(ge=0.01, le=2.0, description="Dynamic tyre radius r_d (Table 1)")
-    inertia_kg_m2: NonNegative = Field(
-        le=100.0, description="Rotational inertia of all wheels together (not in the paper)"
+    radius_m: Positive = Field(ge=0.01, le=2.0, description="Dynamic tyre radius r_d (Table 1); or give tyre")
+    tyre: str | None = Field(
+        default=None, description="ISO metric tyre size (215/55R17): the radius is its unloaded radius x 0.97"
     )
+    inertia_kg_m2: NonNegative = Field(
+        default=WHEELS_INERTIA_KG_M2, le=100.0,
+        description="Rotational inertia of all wheels together (not in the paper; default: 4 x 0.75)",
+    )  # fmt: skip
+
+    @model_validator(mode="before")
+    @classmethod
+    def _radius_of_the_tyre(cls, data):
+        if not isinstance(data, dict) or not isinstance(data.get("tyre"), str):
+            return data
+        radius_m = tyre_radius_m(data["tyre"])
+        given = data.get("radius_m")
+        if given is not None and not (isinstance(given, int | float) and math.isclose(given, radius_m, rel_tol=1e-9)):
+            raise ValueError(f"give tyre or radius_m, not both (tyre {data['tyre']} has a radius of {radius_m:.4f} m)")
+        return {**data, "radius_m": radius_m}
 
 
 class FixedRatioTransmissionSpec(SpecModel):
@@ -176,7 +271,9 @@ class FixedRatioTransmissionSpec(SpecModel):
 
     kind: Literal["fixed_ratio"] = "fixed_ratio"
     gear_ratio: Positive = Field(le=50.0, description="Overall ratio G, motor to wheel (Table 1)")
-    efficiency_pct: EfficiencyPct = Field(description="Transmission efficiency eta_g (not in the paper)")
+    efficiency_pct: EfficiencyPct = Field(
+        default=TRANSMISSION_EFFICIENCY_PCT, description="Transmission efficiency eta_g (not in the paper; default 97)"
+    )
 
 
 class LossConstantsMotorSpec(SpecModel):
@@ -188,9 +285,13 @@ class LossConstantsMotorSpec(SpecModel):
     copper_loss_coeff_w_per_nm2: NonNegative = Field(le=10.0, description="k_c of eq. (7) [W/(N m)^2] (Table 1)")
     iron_loss_coeff_w_per_rad_s: NonNegative = Field(le=100.0, description="k_i of eq. (7) [W/(rad/s)] (Table 1)")
     windage_loss_coeff_w_per_rad3_s3: NonNegative = Field(le=1.0, description="k_w of eq. (7) [W/(rad/s)^3] (Table 1)")
-    constant_loss_w: NonNegative = Field(le=10_000, description="C of eq. (7) (not in the paper)")
-    inverter_efficiency_pct: EfficiencyPct = Field(description="Inverter efficiency, constant (not in the paper)")
-    inertia_kg_m2: NonNegative = Field(le=10.0, description="Rotor inertia (not in the paper)")
+    constant_loss_w: NonNegative = Field(default=0.0, le=10_000, description="C of eq. (7) (not in the paper)")
+    inverter_efficiency_pct: EfficiencyPct = Field(
+        default=INVERTER_EFFICIENCY_PCT, description="Inverter efficiency, constant (not in the paper; default 97)"
+    )
+    inertia_kg_m2: NonNegative = Field(
+        default=ROTOR_INERTIA_KG_M2, le=10.0, description="Rotor inertia (not in the paper; default 0.05)"
+    )
 
 
 MAX_TABLE_POINTS = 200  # points on one axis of a motor map; measured maps have tens
@@ -349,9 +450,11 @@ class EfficiencyMapMotorSpec(_MotorMap):
 class RegenSpec(SpecModel):
     """Regenerative braking: motor envelope, low-speed fade, battery acceptance (paper eqs. 2-4)."""
 
-    fade_zero_speed_kmh: NonNegative = Field(le=100, description="Below this speed no regeneration (not in the paper)")
+    fade_zero_speed_kmh: NonNegative = Field(
+        default=REGEN_FADE_KMH[0], le=100, description="Below this speed no regeneration (not in the paper)"
+    )
     fade_full_speed_kmh: NonNegative = Field(
-        le=100, description="Above this speed full regeneration (not in the paper)"
+        default=REGEN_FADE_KMH[1], le=100, description="Above this speed full regeneration (not in the paper)"
     )
 
     @model_validator(mode="after")
@@ -366,7 +469,7 @@ class RegenSpec(SpecModel):
 
 class BrakeSpec(SpecModel):
     max_deceleration_mps2: Positive = Field(
-        le=15.0, description="Deceleration of a full brake pedal (not in the paper)"
+        default=BRAKE_DECELERATION_MPS2, le=15.0, description="Deceleration of a full brake pedal (not in the paper)"
     )
 
 
@@ -389,17 +492,48 @@ class InternalResistanceBatterySpec(SpecModel):
         ge=1.0, le=2_000, description="Open-circuit voltage V_oc (Table 1), constant"
     )
     internal_resistance_ohm: Positive = Field(ge=1e-5, le=10.0, description="Internal resistance R_int (Table 1)")
-    min_voltage_v: Positive = Field(description="Minimum terminal voltage V_ve of eq. (15) (not in the paper)")
-    max_charge_power_kw: Positive = Field(
-        le=2_000, description="Largest charging power at the terminals (not in the paper)"
+    min_voltage_v: Positive = Field(
+        description="Minimum terminal voltage V_ve of eq. (15) (not in the paper; default 0.72 x V_oc)"
     )
-    initial_soc_pct: Percent = Field(description="SOC at the start of the cycle (Table 1)")
-    soc_min_pct: Percent = Field(description="Bottom of the usable SOC window (paper: kept above 20 %)")
-    soc_max_pct: Percent = Field(description="Top of the usable SOC window; no charging above it (not in the paper)")
+    max_charge_power_kw: Positive = Field(
+        le=2_000, description="Largest charging power at the terminals (not in the paper; default 2 C)"
+    )
+    initial_soc_pct: Percent = Field(
+        default=SOC_WINDOW_PCT[1], description="SOC at the start of the cycle (Table 1; default the window's top)"
+    )
+    soc_min_pct: Percent = Field(
+        default=SOC_WINDOW_PCT[0], description="Bottom of the usable SOC window (paper: kept above 20 %; default 5)"
+    )
+    soc_max_pct: Percent = Field(
+        default=SOC_WINDOW_PCT[1], description="Top of the usable SOC window; no charging above it (default 95)"
+    )
 
     def report_text(self) -> str:
         """The report's line of this battery."""
         return f"{self.capacity_kwh:g} kWh, {self.open_circuit_voltage_v:g} V, {self.internal_resistance_ohm:g} ohm"
+
+    @model_validator(mode="before")
+    @classmethod
+    def _pack_defaults(cls, data):
+        """A pack given by its nominal voltage (the constant V_oc of this kind); the minimum voltage
+        and the charge acceptance from the pack when not given (MIN_CELL_VOLTAGE_FRAC,
+        CHARGE_C_RATE_PER_H)."""
+        if not isinstance(data, dict):
+            return data
+        data = dict(data)
+        if "nominal_voltage_v" in data:
+            if "open_circuit_voltage_v" in data:
+                raise ValueError("give nominal_voltage_v or open_circuit_voltage_v, not both (this kind's V_oc is "
+                                 "constant: its nominal voltage)")  # fmt: skip
+            data["open_circuit_voltage_v"] = data.pop("nominal_voltage_v")
+        voltage, capacity = data.get("open_circuit_voltage_v"), data.get("capacity_kwh")
+        if "min_voltage_v" not in data and _is_number(voltage):
+            data["min_voltage_v"] = MIN_CELL_VOLTAGE_FRAC * voltage
+        if "max_charge_power_kw" not in data and _is_number(capacity):
+            data["max_charge_power_kw"] = min(CHARGE_C_RATE_PER_H * capacity, 2_000.0)
+        if "initial_soc_pct" not in data:  # a drive starts full: at the window's top, as given or by default
+            data["initial_soc_pct"] = data.get("soc_max_pct", SOC_WINDOW_PCT[1])
+        return data
 
     @model_validator(mode="after")
     def _window(self):
@@ -470,7 +604,9 @@ class SocTableBatterySpec(SpecModel):
 
 
 class AuxiliarySpec(SpecModel):
-    power_w: NonNegative = Field(le=50_000, description="Constant auxiliary electrical load (not in the paper)")
+    power_w: NonNegative = Field(
+        default=AUX_POWER_W, le=50_000, description="Constant auxiliary electrical load (not in the paper; default 300)"
+    )
 
 
 class HvacSpec(SpecModel):
@@ -560,7 +696,9 @@ class PowerTableChargerSpec(SpecModel):
 
 
 class SimulationSpec(SpecModel):
-    time_step_s: Positive = Field(le=1.0, description="Step of both engines; the target speed is interpolated")
+    time_step_s: Positive = Field(
+        default=TIME_STEP_S, le=1.0, description="The forward engine's step (backward runs on the cycle's own samples)"
+    )
 
 
 # the members of each section that comes in kinds, by kind; the first is the default kind
@@ -601,18 +739,36 @@ class VehicleSpec(SpecModel):
     wheels: WheelSpec
     transmission: _kind_union("transmission")
     motor: _kind_union("motor")
-    regen: RegenSpec
-    brakes: BrakeSpec
+    regen: RegenSpec = Field(default_factory=RegenSpec)
+    brakes: BrakeSpec = Field(default_factory=BrakeSpec)
     battery: _kind_union("battery")
-    auxiliaries: AuxiliarySpec
+    auxiliaries: AuxiliarySpec = Field(default_factory=AuxiliarySpec)
     hvac: HvacSpec | None = Field(
         default=None, description="Cabin heating and cooling, drawn with the auxiliaries; none without it"
     )
-    driver: _kind_union("driver")
+    driver: _kind_union("driver") = Field(default_factory=lambda: PidDriverSpec(**PID_DEFAULTS))
     charger: _kind_union("charger") | None = Field(
-        default=None, description="Wall to battery; without it no figure from the wall is given"
+        default_factory=lambda: ConstantChargerSpec(efficiency_pct=CHARGER_EFFICIENCY_PCT),
+        description="Wall to battery (default: constant 88 %); `charger: null` gives no figure from the wall",
     )
-    simulation: SimulationSpec
+    simulation: SimulationSpec = Field(default_factory=SimulationSpec)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _pack_resistance(cls, data):
+        """A pack's internal resistance when not given: the one that sags its voltage by
+        PACK_SAG_AT_PEAK_FRAC at the motor's peak power, R = 0.1 V^2 / P_max."""
+        battery, motor = (data.get("battery"), data.get("motor")) if isinstance(data, dict) else (None, None)
+        if not (isinstance(battery, dict) and isinstance(motor, dict)):
+            return data
+        if battery.get("kind", "internal_resistance") != "internal_resistance" or "internal_resistance_ohm" in battery:
+            return data
+        voltage = battery.get("open_circuit_voltage_v", battery.get("nominal_voltage_v"))
+        power_kw = motor.get("max_power_kw")
+        if not (_is_number(voltage) and _is_number(power_kw) and power_kw > 0):
+            return data
+        resistance = PACK_SAG_AT_PEAK_FRAC * voltage**2 / (power_kw * 1000.0)
+        return {**data, "battery": {**battery, "internal_resistance_ohm": resistance}}
 
     def with_values(self, changes: dict[str, Any]) -> VehicleSpec:
         """A copy with dotted-path changes (``{"body.mass_kg": 1800}``), validated like a
@@ -757,6 +913,13 @@ def plausibility_warnings(spec: VehicleSpec, source: str) -> list[str]:
         warnings.append(
             f"{source}: wheels.radius_m: {spec.wheels.radius_m:g} m is larger than a car's tyre (a diameter?)"
         )
+    constant_loss_w = getattr(spec.motor, "constant_loss_w", 0.0)
+    if spec.road_load.HOLDS_SPIN_LOSS and constant_loss_w > 0:
+        warnings.append(
+            f"{source}: motor.constant_loss_w: {constant_loss_w:g} W cannot act: a {spec.road_load.kind} road load "
+            "already holds the motor's loss at zero torque, of which it is part (docs/model.md), so the battery "
+            "never pays it; leave it 0"
+        )
     gains = ("driver.kp_per_mps", "driver.ki_per_m", "driver.kd_s_per_m")
     if all(flat.get(p, 1.0) == 0 for p in gains) and not spec.driver.feedforward:
         warnings.append(f"{source}: driver: every gain is 0 and feed-forward is off: the forward vehicle will not move")
@@ -865,6 +1028,27 @@ def read_yaml_text(text: str, path: Path | str) -> Any:
     except ValueError as exc:  # an integer of more than 4300 digits, say
         reason = " ".join(str(exc).split()[:8])
         raise ConfigError(f"{path}: YAML error: a value evsim cannot read ({reason} ...)") from None
+
+
+# a resolved field a config may give by another name: its path -> the path it was given as
+GIVEN_AS = {"battery.open_circuit_voltage_v": "battery.nominal_voltage_v", "wheels.radius_m": "wheels.tyre"}
+
+
+def defaulted_paths(spec: VehicleSpec, data: Any) -> set[str]:
+    """The resolved spec's paths that the config ``data`` (its parsed YAML) did not give: each is a
+    default of docs/config.md ("Defaults"), or worked out from what was given."""
+
+    def given(node: Any, prefix: str = "") -> set[str]:
+        if not isinstance(node, dict):
+            return {prefix[:-1]} if prefix else set()
+        return {p for key, value in node.items() for p in given(value, f"{prefix}{key}.")} | (
+            {prefix[:-1]} if prefix else set()
+        )
+
+    written = given(data)
+    return {path for path in flatten_spec(spec)
+            if path not in written and GIVEN_AS.get(path) not in written
+            and not path.endswith(".kind")}  # fmt: skip
 
 
 def flatten_spec(spec: VehicleSpec) -> dict[str, Any]:

@@ -1,0 +1,89 @@
+"""A car from its spec sheet: what a config may leave out (docs/config.md, "Defaults"), the tyre
+size, the pack by its nominal voltage, and the warning for a loss that cannot act."""
+
+from __future__ import annotations
+
+import pytest
+import yaml
+
+from evcli.errors import ConfigError
+from evcli.inputs.spec import DEFAULTS, defaulted_paths, flatten_spec, load_spec, plausibility_warnings, tyre_radius_m
+from tests.conftest import FOCUS_YAML, invoke
+
+SPEC_SHEET = {  # a 2019 Hyundai Kona Electric 64 kWh's spec-sheet figures, with the paper's loss constants
+    "name": "A spec-sheet car",
+    "body": {"mass_kg": 1685},
+    "road_load": {"drag_coefficient": 0.29, "frontal_area_m2": 2.36, "rolling_resistance_coefficient": 0.009},
+    "wheels": {"tyre": "215/55R17"},
+    "transmission": {"gear_ratio": 7.981},
+    "motor": {"max_torque_nm": 395, "max_power_kw": 150, "copper_loss_coeff_w_per_nm2": 0.12,
+              "iron_loss_coeff_w_per_rad_s": 0.01, "windage_loss_coeff_w_per_rad3_s3": 1.2e-5},
+    "battery": {"capacity_kwh": 64, "nominal_voltage_v": 356},
+}  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    ("tyre", "radius_m"),
+    [
+        # 17 x 25.4 / 2 + 215 x 0.55 = 215.9 + 118.25 = 334.15 mm unloaded, x 0.97
+        ("215/55R17", 0.33415 * 0.97),
+        # 19 x 12.7 + 155 x 0.70 = 241.3 + 108.5 = 349.8 mm unloaded (the i3's 0.350 m), x 0.97
+        ("155/70 R19", 0.3498 * 0.97),
+    ],
+)
+def test_a_tyre_size_gives_its_rolling_radius_by_the_stated_rule(tyre, radius_m):
+    assert tyre_radius_m(tyre) == pytest.approx(radius_m, rel=1e-12)
+
+
+def test_a_spec_sheet_config_validates_and_lists_every_default(tmp_path):
+    """About a dozen figures of the car, nothing else: it validates; `evsim validate` marks every
+    value the config did not give `# default`, and those are the fields of docs/config.md's
+    Defaults (the values worked out from the pack and the motor included)."""
+    path = tmp_path / "car.yaml"
+    path.write_text(yaml.safe_dump(SPEC_SHEET))
+    spec = load_spec(path)
+    resolved = flatten_spec(spec)
+    assert resolved["battery.open_circuit_voltage_v"] == 356.0
+    assert resolved["battery.internal_resistance_ohm"] == pytest.approx(0.1 * 356.0**2 / 150_000.0, rel=1e-12)
+    assert resolved["battery.min_voltage_v"] == pytest.approx(0.72 * 356.0)
+    assert resolved["battery.max_charge_power_kw"] == 128.0 and resolved["battery.initial_soc_pct"] == 95.0
+    assert resolved["wheels.radius_m"] == pytest.approx(tyre_radius_m("215/55R17"))
+    assert resolved["charger.efficiency_pct"] == 88.0 and resolved["driver.kind"] == "pid"
+    defaulted = defaulted_paths(spec, SPEC_SHEET)
+    documented = {field for fields, _, _ in DEFAULTS for field in fields}
+    for path_ in defaulted - {"description", "wheels.tyre"}:  # free text, and the tyre not given
+        assert path_ in documented or path_.split(".")[0] in documented, path_
+    assert documented - {"battery.open_circuit_voltage_v", "wheels.radius_m"} <= defaulted | {"driver", "charger"}
+    result = invoke("validate", path)
+    assert result.exit_code == 0, result.stderr
+    marked = {line.split(":")[0] for line in result.stdout.splitlines() if line.endswith("# default")}
+    assert marked == defaulted
+    assert "battery.open_circuit_voltage_v" not in marked and "wheels.radius_m" not in marked
+    assert invoke("run", path, "--cycle", "ece15", "--out", tmp_path / "run").exit_code == 0
+
+
+def test_a_pack_takes_one_voltage_and_a_tyre_or_a_radius():
+    data = yaml.safe_load(FOCUS_YAML.read_text())
+    both = {**data, "battery": {**data["battery"], "nominal_voltage_v": 330}}
+    with pytest.raises(ConfigError, match="give nominal_voltage_v or open_circuit_voltage_v, not both"):
+        load_spec_from(both)
+    radius = {**data, "wheels": {**data["wheels"], "tyre": "205/55R16"}}
+    with pytest.raises(ConfigError, match="give tyre or radius_m, not both"):
+        load_spec_from(radius)
+    with pytest.raises(ConfigError, match="expected an ISO metric size such as 215/55R17"):
+        load_spec_from({**data, "wheels": {"tyre": "215-55-17"}})
+
+
+def load_spec_from(data):
+    from evcli.inputs.spec import spec_from_mapping
+
+    return spec_from_mapping(data, "car.yaml")
+
+
+def test_a_constant_loss_a_coastdown_road_load_holds_is_warned_about(focus):
+    from tests.conftest import focus_on_its_coastdown
+
+    coasting = focus_on_its_coastdown(focus).with_values({"motor.constant_loss_w": 150.0})
+    assert any("motor.constant_loss_w: 150 W cannot act" in w for w in plausibility_warnings(coasting, "x"))
+    physical = focus.with_values({"motor.constant_loss_w": 150.0})
+    assert not any("cannot act" in w for w in plausibility_warnings(physical, "x"))
