@@ -87,3 +87,29 @@ def test_a_constant_loss_a_coastdown_road_load_holds_is_warned_about(focus):
     assert any("motor.constant_loss_w: 150 W cannot act" in w for w in plausibility_warnings(coasting, "x"))
     physical = focus.with_values({"motor.constant_loss_w": 150.0})
     assert not any("cannot act" in w for w in plausibility_warnings(physical, "x"))
+
+
+def test_a_rated_motor_is_its_curve_at_the_points_of_its_map():
+    """At a speed and a torque of its map's axes the rated motor's loss is the curve's exactly:
+    P (1 / eta - 1) motoring, P (1 - eta) generating, eta at P / P_max; its envelope is
+    min(T_max, P_max / w)."""
+    import numpy as np
+
+    from evcli.engine.assembly import assemble
+    from evcli.physics import loss_map_motor, rated_motor
+    from tests.conftest import RATED_FOCUS_MOTOR
+
+    data = load_spec(FOCUS_YAML).model_dump()
+    motor = assemble([load_spec_from({**data, "motor": RATED_FOCUS_MOTOR})])[0].motor
+    speed_rad_s = 12000.0 / 60.0 * 2.0 * np.pi * 10 / (rated_motor.SPEED_POINTS - 1)  # the 11th speed
+    torque_nm = 250.0 * 7 / (rated_motor.TORQUE_POINTS - 1)  # the 8th torque
+    power_w = speed_rad_s * torque_nm
+    eta = np.interp(power_w / 107_000.0, rated_motor.POWER_FRAC, rated_motor.EFFICIENCY)
+    first = lambda a: np.asarray(a)[0]  # noqa: E731 (one vehicle's record)
+    one = motor._replace(**{f: first(getattr(motor, f)) for f in ("inverter_efficiency", "row")})
+    assert float(loss_map_motor.loss_w(one, torque_nm, speed_rad_s)) == pytest.approx(
+        power_w * (1 / eta - 1), rel=1e-12
+    )
+    assert float(loss_map_motor.loss_w(one, -torque_nm, speed_rad_s)) == pytest.approx(power_w * (1 - eta), rel=1e-12)
+    top = motor.max_torque_curve_nm[0, -1]
+    assert top == pytest.approx(107_000.0 / (12000.0 / 60.0 * 2.0 * np.pi), rel=1e-12)

@@ -21,7 +21,7 @@ from evcli.engine.driver_stability import pedal_authority_mps2
 from evcli.engine.records import PidDriver, Vehicle
 from evcli.errors import SimulationError
 from evcli.inputs.spec import KIND_SECTIONS, VehicleSpec, flatten_spec
-from evcli.physics import battery, hvac, tables
+from evcli.physics import battery, hvac, rated_motor, tables
 from evcli.physics.components import (
     Auxiliaries,
     Body,
@@ -169,6 +169,28 @@ def _efficiency_map_motor(c: Columns) -> LossMapMotor:
     return _map_motor(c, motoring_w, generating_w)
 
 
+def _rated_motor(c: Columns) -> LossMapMotor:
+    """A rated motor as the loss map its curve amounts to (``physics.rated_motor``): speeds 0 to
+    its top speed, torques 0 to its peak, the envelope min(T_max, P_max / w); the inverter in it."""
+    max_torque_nm, max_power_w = _col(c, "motor.max_torque_nm"), _col(c, "motor.max_power_kw") * units.W_PER_KW
+    top_rad_s = _col(c, "motor.max_speed_rpm") / units.RPM_PER_RAD_S
+    speed_rad_s = top_rad_s[:, None] * np.linspace(0.0, 1.0, rated_motor.SPEED_POINTS)[None, :]
+    torque_nm = max_torque_nm[:, None] * np.linspace(0.0, 1.0, rated_motor.TORQUE_POINTS)[None, :]
+    with np.errstate(divide="ignore"):
+        envelope_nm = np.minimum(max_torque_nm[:, None], max_power_w[:, None] / speed_rad_s)
+    motoring_w, generating_w = rated_motor.loss_maps_w(speed_rad_s, torque_nm, max_power_w)
+    scale = _col(c, "motor.loss_scale")[:, None, None]
+    return LossMapMotor(
+        inverter_efficiency=np.ones(len(max_torque_nm)),
+        speed_axis_rad_s=np.ascontiguousarray(speed_rad_s),
+        max_torque_curve_nm=np.ascontiguousarray(envelope_nm),
+        torque_axis_nm=np.ascontiguousarray(torque_nm),
+        loss_map_w=np.ascontiguousarray(motoring_w * scale),
+        generating_loss_map_w=np.ascontiguousarray(generating_w * scale),
+        row=np.arange(len(max_torque_nm)),
+    )
+
+
 def _internal_resistance_battery(c: Columns) -> InternalResistanceBattery:
     voc_v, r_ohm = _col(c, "battery.open_circuit_voltage_v"), _col(c, "battery.internal_resistance_ohm")
     return InternalResistanceBattery(
@@ -250,6 +272,7 @@ ASSEMBLY: dict[str, dict[str, Callable[..., tuple]]] = {
         "loss_constants": _loss_constants_motor,
         "loss_map": _loss_map_motor,
         "efficiency_map": _efficiency_map_motor,
+        "rated": _rated_motor,
     },
     "battery": {"internal_resistance": _internal_resistance_battery, "soc_table": _soc_table_battery},
     "driver": {"pid": _pid_driver, "lqr": _lqr_driver},

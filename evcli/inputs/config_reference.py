@@ -38,8 +38,8 @@ paper's constants as they are. Each config says so beside the value.
 [validation.md](validation.md) sets their UDDS and HWFET figures beside the published labels.
 
 A config gives what only the car can say: its mass, road load, wheels (`radius_m`, or `tyre`
-as an ISO size such as `215/55R17`), gear ratio, motor (ratings, and its loss data: a default loss
-model for a motor known only by its ratings is not there yet) and pack (`capacity_kwh` with
+as an ISO size such as `215/55R17`), gear ratio, motor (its loss data; or, with `kind: rated`, its peak
+torque and power alone: [model.md](model.md)) and pack (`capacity_kwh` with
 `nominal_voltage_v`, for the internal-resistance kind). Everything else has a default, below;
 `evsim validate` prints the resolved spec with `# default` beside every value the config did not give.
 

@@ -294,6 +294,25 @@ class LossConstantsMotorSpec(SpecModel):
     )
 
 
+DEFAULT_TOP_SPEED_RPM = 16_000.0  # above every production EV motor's but a few (Tesla's 18,000)
+
+
+class RatedMotorSpec(SpecModel):
+    """A motor known only by its ratings: motor and inverter at the efficiency of FASTSim 3.1.0's
+    default BEV curve over the share of peak power (``physics.rated_motor``; docs/model.md)."""
+
+    kind: Literal["rated"]
+    max_torque_nm: Positive = Field(le=10_000, description="Peak torque")
+    max_power_kw: Positive = Field(le=2_000, description="Peak power")
+    max_speed_rpm: Positive = Field(
+        default=DEFAULT_TOP_SPEED_RPM, le=50_000, description="Top speed of the motor (default 16,000 rpm)"
+    )
+    loss_scale: Positive = Field(
+        default=1.0, le=100.0, description="Factor on the curve's losses (what a fit or a sweep varies)"
+    )
+    inertia_kg_m2: NonNegative = Field(default=ROTOR_INERTIA_KG_M2, le=10.0, description="Rotor inertia (default 0.05)")
+
+
 MAX_TABLE_POINTS = 200  # points on one axis of a motor map; measured maps have tens
 TablePoint = Annotated[Number, Field(ge=0, allow_inf_nan=False)]
 
@@ -709,6 +728,7 @@ KINDS: dict[str, dict[str, type[SpecModel]]] = {
         "loss_constants": LossConstantsMotorSpec,
         "loss_map": LossMapMotorSpec,
         "efficiency_map": EfficiencyMapMotorSpec,
+        "rated": RatedMotorSpec,
     },
     "battery": {"internal_resistance": InternalResistanceBatterySpec, "soc_table": SocTableBatterySpec},
     "driver": {"pid": PidDriverSpec, "lqr": LqrDriverSpec},
