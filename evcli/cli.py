@@ -811,6 +811,61 @@ def _data_name(paths: list[Path] | None, targets: Path | None) -> str:
     return " and ".join(parts) or "nothing"
 
 
+def _sheet_option(name: str, unit: str, kind=float):
+    return Annotated[kind | None, typer.Option(f"--{name.replace('_', '-')}", metavar=unit, help=f"{name} [{unit}]")]
+
+
+@app.command()
+def init(
+    out: Annotated[Path, typer.Argument(metavar="CONFIG", help="The config YAML to write (never over a file).")],
+    name: Annotated[str | None, typer.Option("--name", help="The vehicle's name.")] = None,
+    mass_kg: _sheet_option("mass_kg", "kg") = None,
+    drag_coefficient: _sheet_option("drag_coefficient", "-") = None,
+    frontal_area_m2: _sheet_option("frontal_area_m2", "m^2") = None,
+    rolling_resistance_coefficient: _sheet_option("rolling_resistance_coefficient", "-") = None,
+    tyre: _sheet_option("tyre", "215/55R17", str) = None,
+    wheel_radius_m: _sheet_option("wheel_radius_m", "m") = None,
+    gear_ratio: _sheet_option("gear_ratio", "-") = None,
+    max_torque_nm: _sheet_option("max_torque_nm", "N m") = None,
+    max_power_kw: _sheet_option("max_power_kw", "kW") = None,
+    max_speed_rpm: _sheet_option("max_speed_rpm", "rpm") = None,
+    capacity_kwh: _sheet_option("capacity_kwh", "kWh") = None,
+    nominal_voltage_v: _sheet_option("nominal_voltage_v", "V") = None,
+) -> None:
+    """Write a complete, commented config from a car's spec-sheet figures: each given value marked
+    'given', every other one the default it is, with its reason. Asks for a figure left out when
+    run at a terminal; else (a script, CI) a figure left out is an error. --tyre or --wheel-radius-m;
+    --max-speed-rpm may be left out."""
+    from evcli.outputs.init_config import config_text
+
+    figures = {"mass_kg": mass_kg, "drag_coefficient": drag_coefficient, "frontal_area_m2": frontal_area_m2,
+               "rolling_resistance_coefficient": rolling_resistance_coefficient, "tyre": tyre,
+               "wheel_radius_m": wheel_radius_m, "gear_ratio": gear_ratio, "max_torque_nm": max_torque_nm,
+               "max_power_kw": max_power_kw, "max_speed_rpm": max_speed_rpm, "capacity_kwh": capacity_kwh,
+               "nominal_voltage_v": nominal_voltage_v}  # fmt: skip
+    optional = {"max_speed_rpm", "tyre", "wheel_radius_m"}
+    asking = sys.stdin.isatty()
+    if name is None:
+        name = typer.prompt("name") if asking else None
+    missing = [k for k, v in figures.items() if v is None and k not in optional]
+    if figures["tyre"] is None and figures["wheel_radius_m"] is None:
+        missing.append("tyre")
+    for key in missing:
+        if not asking:
+            _fail(f"evsim init: --{key.replace('_', '-')} is not given (a spec-sheet figure; see 'evsim init --help')")
+        figures[key] = typer.prompt(key.replace("_", " "), type=str if key == "tyre" else float)
+    if name is None:
+        _fail("evsim init: --name is not given")
+    if os.path.lexists(out):
+        _fail(f"{out}: exists; evsim init never writes over a file: give another name")
+    try:
+        text, _ = config_text(name, figures, "its spec sheet")
+        write_file(out, text)
+    except EvsimError as exc:
+        _fail(str(exc), exc.exit_code)
+    typer.echo(f"wrote {out} (evsim validate {out} prints it resolved)")
+
+
 @app.command()
 def validate(
     files: Annotated[

@@ -53,7 +53,8 @@ def test_a_spec_sheet_config_validates_and_lists_every_default(tmp_path):
     documented = {field for fields, _, _ in DEFAULTS for field in fields}
     for path_ in defaulted - {"description", "wheels.tyre"}:  # free text, and the tyre not given
         assert path_ in documented or path_.split(".")[0] in documented, path_
-    assert documented - {"battery.open_circuit_voltage_v", "wheels.radius_m"} <= defaulted | {"driver", "charger"}
+    present = {d for d in documented if d in resolved or d in ("driver", "charger")}  # this motor kind's
+    assert present - {"battery.open_circuit_voltage_v", "wheels.radius_m"} <= defaulted | {"driver", "charger"}
     result = invoke("validate", path)
     assert result.exit_code == 0, result.stderr
     marked = {line.split(":")[0] for line in result.stdout.splitlines() if line.endswith("# default")}
@@ -113,3 +114,41 @@ def test_a_rated_motor_is_its_curve_at_the_points_of_its_map():
     assert float(loss_map_motor.loss_w(one, -torque_nm, speed_rad_s)) == pytest.approx(power_w * (1 - eta), rel=1e-12)
     top = motor.max_torque_curve_nm[0, -1]
     assert top == pytest.approx(107_000.0 / (12000.0 / 60.0 * 2.0 * np.pi), rel=1e-12)
+
+
+KONA_OPTIONS = ["--name", "A spec-sheet car", "--mass-kg", "1685", "--drag-coefficient", "0.29", "--frontal-area-m2",
+                "2.36", "--rolling-resistance-coefficient", "0.009", "--tyre", "215/55R17", "--gear-ratio", "7.981",
+                "--max-torque-nm", "395", "--max-power-kw", "150", "--capacity-kwh", "64", "--nominal-voltage-v",
+                "356"]  # fmt: skip
+
+
+def test_evsim_init_writes_the_config_a_hand_written_one_resolves_to(tmp_path):
+    """`evsim init` from the spec sheet's figures writes a config that validates and is, number for
+    number, the hand-written minimal config with a rated motor (the same resolved spec and hash);
+    every value it did not get says it is a default, and why."""
+    written = tmp_path / "car.yaml"
+    result = invoke("init", written, *KONA_OPTIONS)
+    assert result.exit_code == 0, result.stderr
+    hand = {**SPEC_SHEET, "motor": {"kind": "rated", "max_torque_nm": 395, "max_power_kw": 150}}
+    (tmp_path / "hand.yaml").write_text(yaml.safe_dump(hand))
+    assert load_spec(written).content_hash() == load_spec(tmp_path / "hand.yaml").content_hash()
+    text = written.read_text()
+    assert "  air_density_kg_m3: 1.204" in text and "# default: dry air at 20 C" in text
+    assert "  max_power_kw: 150.0" in text and "# given" in text
+    values = [line for line in text.splitlines() if ":" in line and not line.startswith(("#", "name"))]
+    fields = [line for line in values if not line.rstrip().endswith(":")]
+    assert all("# given" in line or "# default" in line for line in fields)
+    assert invoke("validate", written).exit_code == 0
+
+
+def test_evsim_init_refuses_a_missing_figure_and_an_existing_file(tmp_path):
+    """Not at a terminal (a script, CI) a figure left out is one line, exit 2; an existing file is
+    never written over."""
+    written = tmp_path / "car.yaml"
+    without_mass = [a for i, a in enumerate(KONA_OPTIONS) if a != "--mass-kg" and KONA_OPTIONS[i - 1] != "--mass-kg"]
+    result = invoke("init", written, *without_mass)
+    assert result.exit_code == 2 and "--mass-kg is not given" in result.stderr and not written.exists()
+    written.write_text("mine\n")
+    result = invoke("init", written, *KONA_OPTIONS)
+    assert result.exit_code == 2 and "never writes over a file" in result.stderr
+    assert written.read_text() == "mine\n"

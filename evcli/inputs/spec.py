@@ -111,6 +111,7 @@ SOC_WINDOW_PCT = (5.0, 95.0)  # the usable window a BMS keeps; a drive starts at
 PID_DEFAULTS = {"kind": "pid", "kp_per_mps": 0.5, "ki_per_m": 0.2, "kd_s_per_m": 0.02, "feedforward": True}
 CHARGER_EFFICIENCY_PCT = 88.0  # wall to battery, Level 2 at home (VEIC 2014: 85-90 % in field studies)
 TIME_STEP_S = 0.1  # the forward driver's step, stable for every bundled driver
+DEFAULT_TOP_SPEED_RPM = 16_000.0  # a rated motor's: above every production EV motor's but a few (Tesla's 18,000)
 DEFAULTS = [  # docs/config.md's "Defaults" (written from this list): (fields, or a whole section; value; why)
     (("road_load.air_density_kg_m3",), f"{AIR_DENSITY_KG_M3}", "dry air at 20 C and 101.325 kPa (ideal gas)"),
     (("wheels.radius_m",), f"from wheels.tyre: its unloaded radius x {TYRE_DEFLECTION}",
@@ -123,6 +124,9 @@ DEFAULTS = [  # docs/config.md's "Defaults" (written from this list): (fields, o
     (("motor.inverter_efficiency_pct",), f"{INVERTER_EFFICIENCY_PCT:g}", "a traction inverter's, 95-98 % typical"),
     (("motor.inertia_kg_m2",), f"{ROTOR_INERTIA_KG_M2}", "the rotor of a 100-150 kW machine"),
     (("motor.constant_loss_w",), "0", "no loss at zero torque and speed beyond eq. (7)'s terms"),
+    (("motor.max_speed_rpm",), f"{DEFAULT_TOP_SPEED_RPM:,.0f} (a rated motor)",
+     "above every production EV motor's top speed but a few (Tesla's 18,000)"),
+    (("motor.loss_scale",), "1", "a map's or a rated motor's losses as given (a fit or a sweep varies it)"),
     (("regen.fade_zero_speed_kmh", "regen.fade_full_speed_kmh"), f"{REGEN_FADE_KMH[0]:g}, {REGEN_FADE_KMH[1]:g}",
      "no regeneration below 5 km/h, full above 15 km/h (every bundled config's assumption)"),
     (("brakes.max_deceleration_mps2",), f"{BRAKE_DECELERATION_MPS2:g}",
@@ -292,9 +296,6 @@ class LossConstantsMotorSpec(SpecModel):
     inertia_kg_m2: NonNegative = Field(
         default=ROTOR_INERTIA_KG_M2, le=10.0, description="Rotor inertia (not in the paper; default 0.05)"
     )
-
-
-DEFAULT_TOP_SPEED_RPM = 16_000.0  # above every production EV motor's but a few (Tesla's 18,000)
 
 
 class RatedMotorSpec(SpecModel):
