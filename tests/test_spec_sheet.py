@@ -129,7 +129,7 @@ def test_evsim_init_writes_the_config_a_hand_written_one_resolves_to(tmp_path):
     written = tmp_path / "car.yaml"
     result = invoke("init", written, *KONA_OPTIONS)
     assert result.exit_code == 0, result.stderr
-    hand = {**SPEC_SHEET, "motor": {"kind": "rated", "max_torque_nm": 395, "max_power_kw": 150}}
+    hand = {**SPEC_SHEET, "motor": {"kind": "rated", "max_torque_nm": 395, "max_power_kw": 150}}  # no drive-on loss
     (tmp_path / "hand.yaml").write_text(yaml.safe_dump(hand))
     assert load_spec(written).content_hash() == load_spec(tmp_path / "hand.yaml").content_hash()
     text = written.read_text()
@@ -152,3 +152,22 @@ def test_evsim_init_refuses_a_missing_figure_and_an_existing_file(tmp_path):
     result = invoke("init", written, *KONA_OPTIONS)
     assert result.exit_code == 2 and "never writes over a file" in result.stderr
     assert written.read_text() == "mine\n"
+
+
+@pytest.mark.parametrize("road_load", ["physical", "coastdown"])
+@pytest.mark.parametrize("method", ["backward", "forward"])
+def test_a_drive_on_loss_is_drawn_moving_or_not_and_closes_the_ledger(focus, road_load, method):
+    """200 W drawn while the drive is on, in either road load (a coast-down does not hold it, as
+    it holds the loss at zero torque): the inverter's row of the ledger and the terminal energy
+    grow by 200 W x the drive's duration, to 1e-9, and the ledger still closes."""
+    from evcli.inputs.cycles import resolve_cycle
+    from tests.conftest import focus_on_its_coastdown, run_one
+
+    base = focus if road_load == "physical" else focus_on_its_coastdown(focus)
+    cycle = resolve_cycle("ece15")
+    without, _ = run_one(base, cycle, method, keep_traces=False)
+    with_on, _ = run_one(base.with_values({"motor.drive_on_loss_w": 200.0}), cycle, method, keep_traces=False)
+    added_kwh = 200.0 * cycle.duration_s / 3.6e6
+    assert with_on["inverter_loss_kwh"] - without["inverter_loss_kwh"] == pytest.approx(added_kwh, rel=1e-9)
+    assert with_on["net_terminal_energy_kwh"] - without["net_terminal_energy_kwh"] == pytest.approx(added_kwh, rel=1e-9)
+    assert abs(with_on["ledger_residual_pct"]) < 0.1

@@ -124,6 +124,7 @@ def _loss_constants_motor(c: Columns) -> LossConstantsMotor:
         windage_loss_coeff=_col(c, "motor.windage_loss_coeff_w_per_rad3_s3"),
         constant_loss_w=_col(c, "motor.constant_loss_w"),
         inverter_efficiency=units.pct_to_frac(_col(c, "motor.inverter_efficiency_pct")),
+        drive_on_loss_w=_col(c, "motor.drive_on_loss_w"),
     )
 
 
@@ -147,6 +148,7 @@ def _map_motor(c: Columns, motoring_w: np.ndarray, generating_w: np.ndarray) -> 
         loss_map_w=np.ascontiguousarray(motoring_w * scale),
         generating_loss_map_w=np.ascontiguousarray(generating_w * scale),
         row=np.arange(len(speed_rad_s)),
+        drive_on_loss_w=_col(c, "motor.drive_on_loss_w"),
     )
 
 
@@ -188,6 +190,7 @@ def _rated_motor(c: Columns) -> LossMapMotor:
         loss_map_w=np.ascontiguousarray(motoring_w * scale),
         generating_loss_map_w=np.ascontiguousarray(generating_w * scale),
         row=np.arange(len(max_torque_nm)),
+        drive_on_loss_w=_col(c, "motor.drive_on_loss_w"),
     )
 
 

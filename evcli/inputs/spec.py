@@ -124,6 +124,7 @@ DEFAULTS = [  # docs/config.md's "Defaults" (written from this list): (fields, o
     (("motor.inverter_efficiency_pct",), f"{INVERTER_EFFICIENCY_PCT:g}", "a traction inverter's, 95-98 % typical"),
     (("motor.inertia_kg_m2",), f"{ROTOR_INERTIA_KG_M2}", "the rotor of a 100-150 kW machine"),
     (("motor.constant_loss_w",), "0", "no loss at zero torque and speed beyond eq. (7)'s terms"),
+    (("motor.drive_on_loss_w",), "0", "no standby draw of the drive beyond its losses (give one if measured)"),
     (("motor.max_speed_rpm",), f"{DEFAULT_TOP_SPEED_RPM:,.0f} (a rated motor)",
      "above every production EV motor's top speed but a few (Tesla's 18,000)"),
     (("motor.loss_scale",), "1", "a map's or a rated motor's losses as given (a fit or a sweep varies it)"),
@@ -296,6 +297,11 @@ class LossConstantsMotorSpec(SpecModel):
     inertia_kg_m2: NonNegative = Field(
         default=ROTOR_INERTIA_KG_M2, le=10.0, description="Rotor inertia (not in the paper; default 0.05)"
     )
+    drive_on_loss_w: NonNegative = Field(
+        default=0.0, le=10_000,
+        description="Drawn while the drive is energised, moving or not (the inverter's and its electronics' standby, "
+        "pumps); a coast-down road load does not hold it",
+    )  # fmt: skip
 
 
 class RatedMotorSpec(SpecModel):
@@ -312,6 +318,11 @@ class RatedMotorSpec(SpecModel):
         default=1.0, le=100.0, description="Factor on the curve's losses (what a fit or a sweep varies)"
     )
     inertia_kg_m2: NonNegative = Field(default=ROTOR_INERTIA_KG_M2, le=10.0, description="Rotor inertia (default 0.05)")
+    drive_on_loss_w: NonNegative = Field(
+        default=0.0, le=10_000,
+        description="Drawn while the drive is energised, moving or not (the inverter's and its electronics' standby, "
+        "pumps); a coast-down road load does not hold it",
+    )  # fmt: skip
 
 
 MAX_TABLE_POINTS = 200  # points on one axis of a motor map; measured maps have tens
@@ -369,6 +380,11 @@ class _MotorMap(SpecModel):
         default=None, description="Inverter efficiency, constant; only for a map without the inverter in it"
     )
     inertia_kg_m2: NonNegative = Field(le=10.0, description="Rotor inertia")
+    drive_on_loss_w: NonNegative = Field(
+        default=0.0, le=10_000,
+        description="Drawn while the drive is energised, moving or not (the inverter's and its electronics' standby, "
+        "pumps); a coast-down road load does not hold it",
+    )  # fmt: skip
     map_file: str | None = Field(
         default=None,
         max_length=1000,
@@ -939,7 +955,7 @@ def plausibility_warnings(spec: VehicleSpec, source: str) -> list[str]:
         warnings.append(
             f"{source}: motor.constant_loss_w: {constant_loss_w:g} W cannot act: a {spec.road_load.kind} road load "
             "already holds the motor's loss at zero torque, of which it is part (docs/model.md), so the battery "
-            "never pays it; leave it 0"
+            "never pays it; a draw of the drive that the coast-down does not hold is motor.drive_on_loss_w"
         )
     gains = ("driver.kp_per_mps", "driver.ki_per_m", "driver.kd_s_per_m")
     if all(flat.get(p, 1.0) == 0 for p in gains) and not spec.driver.feedforward:

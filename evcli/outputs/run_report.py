@@ -38,7 +38,7 @@ COMPARISON_ROWS = [
     ("available_braking_energy_kwh", "Available braking energy (eq. 4)", "kWh", 4),
     ("regen_efficiency_pct", "Regen efficiency (eq. 3)", "%", 2),
     ("motor_loss_kwh", "Motor loss (eq. 7, or the map)", "kWh", 4),
-    ("inverter_loss_kwh", "Inverter loss", "kWh", 4),
+    ("inverter_loss_kwh", "Inverter loss (and the drive-on loss, if any)", "kWh", 4),
     ("transmission_loss_kwh", "Transmission loss (eqs. 11-12)", "kWh", 4),
     ("battery_loss_kwh", "Battery loss (I^2 R)", "kWh", 4),
     ("friction_brake_kwh", "Friction brakes", "kWh", 4),
@@ -52,7 +52,7 @@ LEDGER_ROWS = [
     ("friction_brake_kwh", "+ friction brakes"),
     ("transmission_loss_kwh", "+ transmission loss"),
     ("motor_loss_kwh", "+ motor loss"),
-    ("inverter_loss_kwh", "+ inverter loss"),
+    ("inverter_loss_kwh", "+ inverter loss (and the drive-on loss)"),
     ("battery_loss_kwh", "+ battery loss"),
     ("aux_energy_kwh", "+ auxiliaries"),
 ]

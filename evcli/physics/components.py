@@ -55,6 +55,7 @@ class LossConstantsMotor(NamedTuple):  # motor kind "loss_constants", paper eqs.
     windage_loss_coeff: float  # k_w [W/(rad/s)^3]
     constant_loss_w: float
     inverter_efficiency: float  # [-]
+    drive_on_loss_w: float  # drawn at the DC side while the drive is energised, moving or not
 
 
 class LossMapMotor(NamedTuple):  # motor kind "loss_map": the loss measured over speed x torque
@@ -65,6 +66,7 @@ class LossMapMotor(NamedTuple):  # motor kind "loss_map": the loss measured over
     loss_map_w: np.ndarray  # (N, speeds, torques): the motor's loss motoring, at torque magnitudes
     generating_loss_map_w: np.ndarray  # (N, speeds, torques): generating (the motoring map if none given)
     row: int  # this vehicle's row of the tables (physics.tables)
+    drive_on_loss_w: float  # drawn at the DC side while the drive is energised, moving or not
 
 
 class Regen(NamedTuple):

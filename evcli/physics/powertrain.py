@@ -142,16 +142,23 @@ def drivetrain_torque_for_power_nm(vehicle, electrical_power_w, speed_rad_s):
 
 
 @jitable
+def dc_loads_w(vehicle):
+    """What the battery feeds besides the motor's AC side: the auxiliaries and the drive-on loss
+    (the inverter's and its electronics' standby, drawn moving or not)  [W]."""
+    return vehicle.auxiliaries.power_w + vehicle.motor.drive_on_loss_w
+
+
+@jitable
 def traction_ac_budget_w(vehicle):
-    """AC power the motor may draw: eq. (15)'s limit less the auxiliaries, through the inverter  [W]."""
-    dc_budget_w = np.maximum(vehicle.battery.max_discharge_power_w - vehicle.auxiliaries.power_w, 0.0)
+    """AC power the motor may draw: eq. (15)'s limit less the DC loads, through the inverter  [W]."""
+    dc_budget_w = np.maximum(vehicle.battery.max_discharge_power_w - dc_loads_w(vehicle), 0.0)
     return motor.inverter_ac_power_w(dc_budget_w, vehicle.motor.inverter_efficiency)
 
 
 @jitable
 def traction_torque_limit_nm(vehicle, speed_mps):
     """Largest motoring torque at a speed: motor envelope (eqs. 9-10) and battery power (eq. 15,
-    the auxiliaries fed first)  [N m, >= 0]."""
+    the DC loads fed first)  [N m, >= 0]."""
     speed_rad_s = motor_speed_rad_s(vehicle, speed_mps)
     envelope_nm = motor_torque_limit_nm(vehicle.motor, speed_rad_s)
     battery_nm = drivetrain_torque_for_power_nm(vehicle, traction_ac_budget_w(vehicle), speed_rad_s)
@@ -166,7 +173,7 @@ def regen_torque_limit_nm(vehicle, speed_mps, power_speed_mps, charge_limit_w):
     fed first)."""
     envelope_nm = motor_torque_limit_nm(vehicle.motor, motor_speed_rad_s(vehicle, speed_mps))
     fade = brakes.regen_fade_factor(speed_mps, vehicle.regen.fade_zero_speed_mps, vehicle.regen.fade_full_speed_mps)
-    dc_floor_w = -(charge_limit_w + vehicle.auxiliaries.power_w)
+    dc_floor_w = -(charge_limit_w + dc_loads_w(vehicle))
     ac_floor_w = motor.inverter_ac_power_w(dc_floor_w, vehicle.motor.inverter_efficiency)
     battery_nm = -drivetrain_torque_for_power_nm(vehicle, ac_floor_w, motor_speed_rad_s(vehicle, power_speed_mps))
     return np.maximum(np.minimum(envelope_nm * fade, battery_nm), 0.0)
@@ -214,7 +221,8 @@ def powertrain_flows(vehicle, split, mean_speed_mps):
     ac_w = motor.electrical_power_w(split.motor_torque_nm, speed_rad_s, loss_w)
     dc_w = motor.inverter_dc_power_w(ac_w, vehicle.motor.inverter_efficiency)
     aux_w = vehicle.auxiliaries.power_w
-    terminal_w = dc_w + aux_w
+    drive_on_w = vehicle.motor.drive_on_loss_w
+    terminal_w = dc_w + drive_on_w + aux_w
     resistance_ohm = select(terminal_w >= 0.0, b.internal_resistance_ohm, b.charge_resistance_ohm)
     current_a = battery.current_a(terminal_w, b.open_circuit_voltage_v, resistance_ohm)
     return Flows(
@@ -225,7 +233,7 @@ def powertrain_flows(vehicle, split, mean_speed_mps):
         motor_mech_power_w=mech_w,
         motor_elec_power_w=ac_w,
         motor_loss_w=loss_w,
-        inverter_loss_w=dc_w - ac_w,
+        inverter_loss_w=dc_w - ac_w + drive_on_w,  # the drive-on loss booked with the inverter's
         transmission_loss_w=mech_w - split.motor_wheel_force_n * mean_speed_mps,
         friction_brake_power_w=split.friction_brake_force_n * mean_speed_mps,
         regen_power_w=np.maximum(-dc_w, 0.0),
