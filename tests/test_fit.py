@@ -217,3 +217,19 @@ def test_a_fit_to_each_speed_band_of_real_drives_recovers_them(focus):
     for parameter, value in zip(free, result.fitted, strict=True):
         assert value == pytest.approx(TRUTH[parameter.path], rel=1e-5)
     assert result.rms_pct("training", "after") < 1e-4
+
+
+def test_a_fit_over_several_vehicles_finds_the_value_they_share(focus):
+    """The Focus and the Leaf, each with 650 W of auxiliaries, each a published figure on two cycles
+    (made by evsim): one free auxiliary load shared by both targets' vehicles comes back as 650 W."""
+    leaf = load_spec(FOCUS_YAML.parent / "leaf2013.yaml")
+    targets = []
+    for spec in (focus, leaf):
+        truth = spec.with_values({"auxiliaries.power_w": 650.0})
+        for name in ("udds", "hwfet"):
+            value = run_vehicle(truth, "t", resolve_cycle(name), ("backward",)).summary("backward")[
+                "net_terminal_energy_kwh"]  # fmt: skip
+            targets.append(Target(f"{spec.name} {name}", resolve_cycle(name), "backward", "net_terminal_energy_kwh",
+                                  value, spec=spec))  # fmt: skip
+    result = fit(focus, [parse_free("auxiliaries.power_w=0:2000", focus)], targets)
+    assert result.fitted[0] == pytest.approx(650.0, rel=1e-6)

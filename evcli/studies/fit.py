@@ -65,6 +65,7 @@ class Target:
     value: float
     weight: float = 1.0
     scale: float | None = None  # what the error is relative to (None: the value itself)
+    spec: VehicleSpec | None = None  # the vehicle it is a figure of (None: the fit's)
 
     @property
     def relative_to(self) -> float:
@@ -175,10 +176,12 @@ def _field_bounds(spec: VehicleSpec, path: str) -> tuple[float, float]:
     return low, high
 
 
-def drive_targets(cycles: list[DriveCycle], method: str, objective: str = "energy") -> list[Target]:
+def drive_targets(cycles: list[DriveCycle], method: str, objective: str = "energy",
+                  spec: VehicleSpec | None = None) -> list[Target]:  # fmt: skip
     """Each measured drive's terminal energy as a target (weight 1); with ``objective`` "bands",
     its energy in each speed band it has time in instead, each error relative to the drive's
-    whole energy (a band's own may be near zero, or negative where it regenerates)."""
+    whole energy (a band's own may be near zero, or negative where it regenerates). ``spec``: the
+    vehicle they are drives of, if not the fit's."""
     if objective not in OBJECTIVES:
         raise ConfigError(f"objective {objective!r}: expected one of {', '.join(OBJECTIVES)}")
     targets = []
@@ -193,13 +196,13 @@ def drive_targets(cycles: list[DriveCycle], method: str, objective: str = "energ
             raise ConfigError(f"{cycle.name}: the measured terminal energy is {value:.4g} kWh; a fit compares "
                               "relative errors, so a drive must use energy")  # fmt: skip
         if objective == "energy":
-            targets.append(Target(cycle.name, cycle, method, DRIVE_QUANTITY, value))
+            targets.append(Target(cycle.name, cycle, method, DRIVE_QUANTITY, value, spec=spec))
             continue
         time_in = band_times_s(cycle)
         for band, energy_kwh in band_energies_kwh(cycle, energy_j - energy_j[0]).items():
             if time_in[band] > 0.0:
                 targets.append(Target(f"{cycle.name} {band}", cycle, method, BAND_PREFIX + band, energy_kwh,
-                                      scale=value))  # fmt: skip
+                                      scale=value, spec=spec))  # fmt: skip
     return targets
 
 
@@ -210,28 +213,29 @@ def band_times_s(cycle: DriveCycle) -> dict[str, float]:
 
 
 class Model:
-    """The targets' model values for rows of free-parameter values, a batch per cycle and method."""
+    """The targets' model values for rows of free-parameter values, a batch per vehicle, cycle and
+    method. A target is of the fit's vehicle, or of its own (``Target.spec``: a fit over several
+    vehicles that share the free parameters, a default model's constants, say)."""
 
     def __init__(self, spec: VehicleSpec, free: list[FreeParameter], executor: str = DEFAULT_EXECUTOR):
         self.spec, self.free, self.executor = spec, free, executor
-        self.base, self.kinds = spec_columns([spec]), spec_kinds(spec)
         self.batches = self.variants = 0
 
     def values(self, rows: np.ndarray, targets: list[Target]) -> np.ndarray:
         """(variants, targets) model values for ``rows`` (variants, free parameters)."""
         count = rows.shape[0]
-        columns = {k: np.repeat(v, count, axis=0) for k, v in self.base.items()}
-        for j, parameter in enumerate(self.free):
-            columns[parameter.path] = rows[:, j].copy()
-        vehicle = vehicle_records(columns, self.kinds)
-        driver = driver_records(columns, self.kinds, vehicle)
         out = np.empty((count, len(targets)))
-        groups: dict[tuple[int, str], list[int]] = {}
+        vehicles: dict[int, tuple] = {}
+        groups: dict[tuple[int, int, str], list[int]] = {}
         for i, target in enumerate(targets):
-            groups.setdefault((id(target.cycle), target.method), []).append(i)
-        for (_, method), members in groups.items():
+            spec = target.spec or self.spec
+            if id(spec) not in vehicles:
+                vehicles[id(spec)] = (spec, *self._records(spec, rows))
+            groups.setdefault((id(spec), id(target.cycle), target.method), []).append(i)
+        for (spec_id, _, method), members in groups.items():
+            spec, vehicle, driver = vehicles[spec_id]
             cycle = targets[members[0]].cycle
-            grid = cycle_grid(method, cycle, self.spec.simulation.time_step_s)
+            grid = cycle_grid(method, cycle, spec.simulation.time_step_s)
             by_band = any(targets[i].quantity.startswith(BAND_PREFIX) for i in members)
             result = simulate(method, vehicle, driver, grid, keep_traces=by_band, executor=self.executor)
             bands = [band_energies_kwh(cycle, simulated_running_j(cycle, result.trace_of(j)))
@@ -245,6 +249,17 @@ class Model:
             self.batches += 1
             self.variants += count
         return out
+
+    def _records(self, spec: VehicleSpec, rows: np.ndarray) -> tuple:
+        """(vehicle, driver) records of ``spec`` with the free parameters of each row."""
+        columns = {k: np.repeat(v, rows.shape[0], axis=0) for k, v in spec_columns([spec]).items()}
+        for j, parameter in enumerate(self.free):
+            if parameter.path not in columns:
+                raise ConfigError(f"--free {parameter.path}: {spec.name} has no such field")
+            columns[parameter.path] = rows[:, j].copy()
+        kinds = spec_kinds(spec)
+        vehicle = vehicle_records(columns, kinds)
+        return vehicle, driver_records(columns, kinds, vehicle)
 
 
 def check_targets(model: Model, targets: list[Target]) -> None:
@@ -330,12 +345,12 @@ def _check_sets(free: list[FreeParameter], training: list[Target], validation: l
     if len(training) < len(free):
         raise ConfigError(f"{len(training)} target(s) for {len(free)} free parameter(s): the fit is underdetermined; "
                           "give at least as many targets as free parameters")  # fmt: skip
-    seen = {t.cycle.content_hash(): t.name for t in training}
+    seen = {(t.cycle.content_hash(), id(t.spec)): t.name for t in training}
     for target in validation:
-        if target.cycle.content_hash() in seen and any(t.quantity == target.quantity for t in training):
-            raise ConfigError(f"validation target {target.name} is also a training target "
-                              f"({seen[target.cycle.content_hash()]}): a validation set must be data the fit "
-                              "did not see")  # fmt: skip
+        key = (target.cycle.content_hash(), id(target.spec))
+        if key in seen and any(t.quantity == target.quantity for t in training):
+            raise ConfigError(f"validation target {target.name} is also a training target ({seen[key]}): a "
+                              "validation set must be data the fit did not see")  # fmt: skip
 
 
 def at_bounds(free: list[FreeParameter], x: np.ndarray) -> list[str]:
