@@ -3,8 +3,10 @@ measurements, with their uncertainty, and how well they carry to data the fit di
 
 - **Targets**: a measured drive's terminal energy (the cycle's ``measured_energy_j``, the log's
   own integral), or a published cycle figure (a summary quantity of a method over a cycle, e.g.
-  UDDS ``wall_consumption_wh_per_mi`` 214.4). Each target's residual is its weight times its
-  relative error, model / target - 1; the objective is the sum of their squares.
+  UDDS ``wall_consumption_wh_per_mi`` 214.4), or a drive's energy in one speed band. Each
+  target's residual is its weight times its relative error, (model - target) / target (a band's
+  relative to its drive's whole energy); the objective is the sum of their squares. A target may
+  be a figure of another vehicle than the fit's, sharing its free parameters.
 - **The model** is evaluated as a sweep is (``engine.assembly`` columns, one engine call for
   every variant on a cycle): the variants of one Jacobian, the point and a step along each free
   parameter, are one batch per cycle. The point's values are kept, so that the fit's own call
