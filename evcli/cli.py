@@ -747,10 +747,12 @@ def fit(
         config_path = resources.config_path(config)
         spec = load_spec(config_path)
         free_parameters = [fitting.parse_free(text, spec) for text in free]
-        training = fitting.drive_targets(_imported_drives(drives or [], quiet), method.value, objective.value)
+        training_drives = _imported_drives(drives or [], quiet)
+        validation_drives = _imported_drives(validate_on or [], quiet)
+        training = fitting.drive_targets(training_drives, method.value, objective.value)
         if targets is not None:
-            training += fitting.published_targets(_target_rows(targets), resolve_cycle, str(targets))
-        validation = fitting.drive_targets(_imported_drives(validate_on or [], quiet), method.value, objective.value)
+            training += fitting.published_targets(_targets_file_rows(targets), resolve_cycle, str(targets))
+        validation = fitting.drive_targets(validation_drives, method.value, objective.value)
         if not training:
             raise ConfigError("a fit needs targets: --drives or --targets")
         target = out if out is not None else Path("outputs") / f"{config_path.stem}-fit"
@@ -760,7 +762,8 @@ def fit(
             if folds is not None:
                 result.folds = fitting.cross_validate(spec, free_parameters, training, folds)
         files = fit_files(result, config_path.read_text(encoding="utf-8"), config_path.stem,
-                          _data_name(drives, targets), _data_name(validate_on, None), plots=not no_plots)  # fmt: skip
+                          _data_name(training_drives, targets), _data_name(validation_drives, None),
+                          plots=not no_plots)  # fmt: skip
         written = write_folder(target, files, force=force)
     except EvsimError as exc:
         _fail(str(exc), exc.exit_code)
@@ -780,7 +783,7 @@ def fit(
         raise typer.Exit(1)
 
 
-def _target_rows(path: Path) -> list[dict]:
+def _targets_file_rows(path: Path) -> list[dict]:
     """A --targets file's rows: a YAML list of mappings, or a CSV with a header."""
     import csv
 
@@ -794,18 +797,16 @@ def _target_rows(path: Path) -> list[dict]:
     return list(csv.DictReader(lines))
 
 
-def _data_name(paths: list[Path] | None, targets: Path | None) -> str:
-    """A short name of the data a fit used: the drives' names (first and last of many), the targets file."""
-    from evcli.inputs import drive_logs
+def _data_name(drives: list, targets: Path | None) -> str:
+    """A short name of the data a fit used: the drives' names by category (a name without its
+    number), each category's as a run of names, and the targets file."""
     from evcli.outputs.batch_report import drive_category
 
-    parts = []
     groups: dict[str, list[str]] = {}
-    for path in drive_logs.drives_in(paths or [])[0]:
-        name = drive_logs.log_stem(path)
-        groups.setdefault(drive_category(name), []).append(name)
-    for names in groups.values():  # by category (a name without its number), each as a run of names
-        parts.append(", ".join(names) if len(names) <= 3 else f"{names[0]} to {names[-1]} ({len(names)} drives)")
+    for cycle in drives:
+        groups.setdefault(drive_category(cycle.name), []).append(cycle.name)
+    parts = [", ".join(names) if len(names) <= 3 else f"{names[0]} to {names[-1]} ({len(names)} drives)"
+             for names in groups.values()]  # fmt: skip
     if targets is not None:
         parts.append(targets.name)
     return " and ".join(parts) or "nothing"

@@ -110,6 +110,10 @@ def test_a_published_target_the_config_cannot_produce_is_refused(focus, known_dr
     target = Target("udds wall", resolve_cycle("udds"), "backward", "no_such_figure", 200.0)
     with pytest.raises(ConfigError, match="'no_such_figure' is not a figure evsim reports"):
         fit(focus, free, [target])
+    no_charger = focus.with_values({"charger": None})
+    wall = Target("udds wall", resolve_cycle("udds"), "backward", "wall_consumption_wh_per_mi", 200.0)
+    with pytest.raises(ConfigError, match="the config gives no wall_consumption_wh_per_mi"):
+        fit(no_charger, [parse_free("auxiliaries.power_w=0:2000", no_charger)], [wall])
 
 
 def test_the_cli_fits_to_published_figures_and_writes_a_config_that_holds_them(tmp_path, focus):
@@ -142,7 +146,9 @@ def test_the_python_api_fits_and_cross_validates(focus, known_drives):
     assert table.loc["auxiliaries.power_w", "start"] == 300.0
     assert len(result.folds) == 3 and all(len(f["held_out"]) == 2 for f in result.folds)
     spread = np.std([f["fitted"][0] for f in result.folds])
-    assert spread < 10 * result.std[0]  # the folds agree within the noise's reach
+    # a fold fits 4 of the 6 drives: its uncertainty is about sqrt(6 / 4) times the whole fit's, and
+    # the folds' values spread within 3 of those
+    assert spread < 3.0 * np.sqrt(6 / 4) * result.std[0]
 
 
 def test_the_cli_fits_to_a_folder_of_drives_and_reports_on_another(tmp_path, focus):

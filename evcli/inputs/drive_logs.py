@@ -133,18 +133,28 @@ def parse_choice(channel: str, text: str) -> ColumnChoice:
     return ColumnChoice(channel, text.strip(), None)
 
 
+def drive_file_kind(path: Path) -> str | None:
+    """What a file holds, from its head: "log" (a vehicle log: a battery channel in its header, or
+    gzipped), "cycle" (a cycle a vehicle log was imported into: it has measured columns), or None
+    (anything else: a GPX track, a position log; a path that is no regular file is left to the
+    reader to refuse)."""
+    if _is_gpx(path) or not path.is_file():
+        return None
+    if path.name.lower().endswith(".gz"):  # only a vehicle log is read gzipped
+        return "log"
+    header = _header_line(path)
+    if header is None:
+        return None
+    cells = _split(header)
+    if "measured_energy_j" in [cell.strip() for cell in cells]:
+        return "cycle"
+    return "log" if any(_channel_of(cell)[0] in ("voltage", "current") for cell in cells) else None
+
+
 def is_drive_log(path: Path, choices: list[ColumnChoice]) -> bool:
     """Whether ``path`` is read as a vehicle log (this module) rather than a position log or a GPX
-    track (``tracks``): a column mapping was given, or its header has a battery channel. Only the
-    file's head is read; a path that is no regular file is left to the reader to refuse."""
-    if choices:
-        return True
-    if _is_gpx(path) or not path.is_file():
-        return False
-    if path.name.lower().endswith(".gz"):  # only a vehicle log is read gzipped
-        return True
-    header = _header_line(path)
-    return header is not None and any(_channel_of(cell)[0] in ("voltage", "current") for cell in _split(header))
+    track (``tracks``): a column mapping was given, or it is one (:func:`drive_file_kind`)."""
+    return bool(choices) or drive_file_kind(path) == "log"
 
 
 def _is_gpx(path: Path) -> bool:
@@ -463,22 +473,18 @@ def import_log(path: Path, name: str, choices: list[ColumnChoice] = (), discharg
     return tracks.track_to_cycle(tracks.read_track(path), name, smooth_m, smooth_s)
 
 
-def is_measured_cycle(path: Path) -> bool:
-    """Whether ``path`` is a cycle CSV a vehicle log was imported into (it has measured columns)."""
-    header = _header_line(path) if path.is_file() and not path.name.lower().endswith(".gz") else None
-    return header is not None and "measured_energy_j" in [cell.strip() for cell in _split(header)]
-
-
 def drive_cycle_of(path: Path) -> DriveCycle:
     """The cycle ``evsim cycles import LOG`` writes for a logged drive, with its defaults, as
     ``--cycle`` reads it back (through the CSV text, so that number for number it is the same
     cycle whether it is run from the file or straight from the log); a cycle imported already
     is read as it is."""
-    if is_measured_cycle(path):
+    kind = drive_file_kind(path)
+    if kind == "cycle":
         return load_cycle_csv(path)
     name = log_stem(path)
     target = Path(f"{name}-cycle.csv")
-    return parse_cycle_text(target, tracks.cycle_csv(import_log(path, name), path.name, target), name)
+    imported = drive_to_cycle(read_drive_log(path), name) if kind == "log" else import_log(path, name)
+    return parse_cycle_text(target, tracks.cycle_csv(imported, path.name, target), name)
 
 
 def drives_in(paths: list[Path]) -> tuple[list[Path], list[str]]:
@@ -492,7 +498,7 @@ def drives_in(paths: list[Path]) -> tuple[list[Path], list[str]]:
             continue
         found = sorted(p for p in path.iterdir() if p.is_file() and p.name.lower().endswith((".csv", ".csv.gz")))
         for candidate in found:
-            if is_drive_log(candidate, []) or is_measured_cycle(candidate):
+            if drive_file_kind(candidate) is not None:
                 drives.append(candidate)
             else:
                 notes.append(f"{candidate}: no battery voltage or current column: not a logged drive, skipped")

@@ -265,15 +265,16 @@ class Model:
 
 
 def check_targets(model: Model, targets: list[Target]) -> None:
-    """Every target is a figure the config produces: a known summary quantity, defined (a wall
-    figure needs a charger) and positive at the start."""
+    """Every target is a figure the config produces: a known summary quantity, and defined at the
+    start (a wall figure needs a charger); all evaluated in one batch a cycle."""
     start = np.array([[p.start for p in model.free]])
-    for target in targets:
-        try:
-            value = model.values(start, [target])[0, 0]
-        except KeyError:
-            raise ConfigError(f"target {target.name}: {target.quantity!r} is not a figure evsim reports "
-                              "(see a run's summary.json)") from None  # fmt: skip
+    try:
+        values = model.values(start, targets)[0]
+    except KeyError as exc:
+        unknown = next(t for t in targets if t.quantity == exc.args[0])
+        raise ConfigError(f"target {unknown.name}: {unknown.quantity!r} is not a figure evsim reports "
+                          "(see a run's summary.json)") from None  # fmt: skip
+    for target, value in zip(targets, values, strict=True):
         if not math.isfinite(value):
             raise ConfigError(f"target {target.name}: the config gives no {target.quantity} (undefined: a wall figure "
                               "needs the config's charger)")  # fmt: skip
