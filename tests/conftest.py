@@ -240,8 +240,13 @@ KIND_EXAMPLES["motor", "rated"] = lambda: variant(load_spec(FOCUS_YAML), motor=R
 LUMPED_PACK = {"kind": "lumped", "heat_capacity_j_per_k": 3.0e5, "conductance_w_per_k": 20.0,
                "temperature_c": [-20.0, 0.0, 25.0, 45.0], "resistance_scale": [4.0, 2.0, 1.0, 0.9],
                "charge_limit_pct": [10.0, 40.0, 100.0, 100.0]}  # fmt: skip
+# its acceptance over temperature, and falling above 80 % SOC as a full pack's does (illustrative)
+BY_SOC = {
+    "charge_limit_soc_pct": [0.0, 80.0, 100.0],
+    "charge_limit_pct": [[10.0, 10.0, 5.0], [40.0, 40.0, 20.0], [100.0, 100.0, 50.0], [100.0, 100.0, 50.0]],
+}
 KIND_EXAMPLES["battery_thermal", "lumped"] = lambda: variant(
-    load_spec(FOCUS_YAML), battery_thermal=LUMPED_PACK, conditions={"ambient_c": -10.0}
+    load_spec(FOCUS_YAML), battery_thermal={**LUMPED_PACK, **BY_SOC}, conditions={"ambient_c": -10.0}
 )
 # a compact car's cabin: about 150 kJ/K of air and interior, UA 50 W/K (shell and ventilation), a
 # 5 kW resistive heater and a 2.5-COP A/C, held toward 21 C (illustrative: physics.cabin)

@@ -10,7 +10,7 @@ import pytest
 from evcli.physics import battery_thermal
 from evcli.physics.components import LumpedThermalBattery
 from evcli.physics.heat import ThermalState
-from tests.conftest import LUMPED_PACK, constant_cycle, hilly_cycle, run_one, variant
+from tests.conftest import BY_SOC, LUMPED_PACK, constant_cycle, hilly_cycle, run_one, variant
 
 C_J_PER_K = 3.0e5
 FLAT = {"temperature_c": [-40.0, 60.0], "resistance_scale": [1.0, 1.0], "charge_limit_pct": [100.0, 100.0]}
@@ -19,7 +19,7 @@ FLAT = {"temperature_c": [-40.0, 60.0], "resistance_scale": [1.0, 1.0], "charge_
 def _pack(conductance_w_per_k: float, ambient_k: float = 263.15) -> LumpedThermalBattery:
     axis = np.array([[233.15, 333.15]])
     return LumpedThermalBattery(293.15, ambient_k, C_J_PER_K, conductance_w_per_k, axis, np.ones((1, 2)),
-                                np.ones((1, 2)), 0)  # fmt: skip
+                                np.ones((1, 2, 2)), np.array([[0.0, 1.0]]), 0)  # fmt: skip
 
 
 @pytest.mark.parametrize("conductance_w_per_k", [0.0, 25.0])
@@ -111,6 +111,45 @@ def test_a_cold_pack_charges_within_its_cold_limit_and_regenerates_less(focus):
     assert summary["regen_energy_kwh"] < warm_summary["regen_energy_kwh"]
 
 
+def test_a_charge_limit_over_temperature_and_soc_is_read_bilinearly(focus):
+    """With a row per temperature over SOC, each step's acceptance is the map's, linear along the
+    SOC in the two rows about the pack's temperature and linear between them (np.interp twice, by
+    hand), at the SOC and temperature the step starts from; a pack starting full at -10 C
+    regenerates less than one starting at 70 % SOC."""
+    pack = {**LUMPED_PACK, **BY_SOC}
+    cold = variant(focus, battery_thermal=pack, conditions={"ambient_c": -10.0})
+    full = cold.with_values({"battery.initial_soc_pct": 94.0})
+    descent = constant_cycle(24.0, 300.0, grade_frac=-0.08)
+    summary, trace = run_one(full, descent, "backward")
+    start_c, start_soc = trace["battery_temperature_c"][:-1], trace["soc_pct"][:-1]
+    rows = np.array(BY_SOC["charge_limit_pct"])
+    along_soc = np.array([[np.interp(soc, BY_SOC["charge_limit_soc_pct"], row) for row in rows] for soc in start_soc])
+    temperatures_c = LUMPED_PACK["temperature_c"]
+    share_pct = np.array([np.interp(t, temperatures_c, by_t) for t, by_t in zip(start_c, along_soc, strict=True)])
+    limit_w = focus.battery.max_charge_power_kw * 1000.0 * share_pct / 100.0
+    assert share_pct[0] == pytest.approx(25.0 * (1.0 - 0.5 * 14.0 / 20.0))  # -10 C, 94 % SOC: 25 % x 0.65
+    charging_w = -trace["battery_power_w"][1:]
+    assert np.all(charging_w <= limit_w * (1.0 + 1e-9)) and np.any(charging_w > 0.99 * limit_w)
+    lower = cold.with_values({"battery.initial_soc_pct": 70.0})
+    lower_summary, _ = run_one(lower, descent, "backward", keep_traces=False)
+    assert summary["regen_energy_kwh"] < lower_summary["regen_energy_kwh"]
+
+
+def test_a_charge_map_needs_its_socs_and_a_value_for_each(focus):
+    from evcli.errors import ConfigError
+    from evcli.inputs.spec import spec_from_mapping
+
+    data = focus.model_dump()
+    for change, says in (
+        ({"charge_limit_pct": BY_SOC["charge_limit_pct"]}, "give charge_limit_soc_pct"),
+        ({"charge_limit_soc_pct": [0.0, 100.0]}, "needs a row per temperature_c"),
+        ({**BY_SOC, "charge_limit_soc_pct": [0.0, 100.0]}, "charge_limit_pct[0] has 3 values; it needs one per"),
+        ({**BY_SOC, "charge_limit_soc_pct": [0.0, 90.0, 80.0]}, "charge_limit_soc_pct must rise"),
+    ):
+        with pytest.raises(ConfigError, match=says.replace("[", r"\[").replace("]", r"\]")):
+            spec_from_mapping({**data, "battery_thermal": {**LUMPED_PACK, **change}}, "pack.yaml")
+
+
 def test_the_air_is_denser_on_a_cold_day_unless_the_config_gives_its_density(focus):
     """A physical road load without an air density takes dry air at the conditions' ambient
     (ideal gas at 101.325 kPa: 1.204 kg/m^3 x 293.15 K / T); one that gives it keeps it."""
@@ -184,3 +223,4 @@ def test_a_cycle_that_gives_its_outside_air_sets_the_temperatures_own(focus):
     warmer, _ = run_one(spec, warming, "backward")
     colder, _ = run_one(spec, constant, "backward")
     assert warmer["cabin_end_c"] > colder["cabin_end_c"] and warmer["hvac_energy_kwh"] <= colder["hvac_energy_kwh"]
+

@@ -269,6 +269,7 @@ def _isothermal_battery(c: Columns) -> IsothermalBattery:
 
 def _lumped_thermal_battery(c: Columns) -> LumpedThermalBattery:
     temperature_k = _col(c, "battery_thermal.temperature_c") + units.ZERO_CELSIUS_K
+    charge_pct, soc_pct = _charge_limit_map_pct(c)
     return LumpedThermalBattery(
         start_k=_col(c, "conditions.battery_start_c") + units.ZERO_CELSIUS_K,
         ambient_k=_col(c, "conditions.ambient_c") + units.ZERO_CELSIUS_K,
@@ -276,9 +277,20 @@ def _lumped_thermal_battery(c: Columns) -> LumpedThermalBattery:
         conductance_w_per_k=_col(c, "battery_thermal.conductance_w_per_k"),
         temperature_axis_k=np.ascontiguousarray(temperature_k),
         resistance_factor=np.ascontiguousarray(_col(c, "battery_thermal.resistance_scale")),
-        charge_limit_frac=np.ascontiguousarray(units.pct_to_frac(_col(c, "battery_thermal.charge_limit_pct"))),
+        charge_limit_frac=np.ascontiguousarray(units.pct_to_frac(charge_pct)),
+        charge_limit_soc_axis_frac=np.ascontiguousarray(units.pct_to_frac(soc_pct)),
         row=np.arange(len(temperature_k)),
     )
+
+
+def _charge_limit_map_pct(c: Columns) -> tuple[np.ndarray, np.ndarray]:
+    """(the charge acceptance (N, temperatures, SOCs) [%], its SOC axis (N, SOCs) [%]): a table over
+    temperature alone is the same at every SOC, a row of two over the whole window."""
+    charge_pct = _col(c, "battery_thermal.charge_limit_pct")
+    if "battery_thermal.charge_limit_soc_pct" in c:
+        return charge_pct, _col(c, "battery_thermal.charge_limit_soc_pct")
+    whole_window_pct = np.broadcast_to([0.0, 100.0], (len(charge_pct), 2))
+    return np.repeat(charge_pct[:, :, None], 2, axis=2), whole_window_pct
 
 
 def _no_cabin(c: Columns) -> NoCabin:

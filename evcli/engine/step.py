@@ -38,10 +38,10 @@ from evcli.physics.components import Auxiliaries
 @jitable
 def battery_now(vehicle, soc_frac, temperature_k):
     """The battery as it is at a SOC and a pack temperature: an open-circuit voltage behind a
-    resistance of that SOC (``battery.at_soc``), both resistances and the charge acceptance at
-    that temperature (``battery_thermal.at_temperature``)."""
+    resistance of that SOC (``battery.at_soc``), both resistances at that temperature and the
+    charge acceptance at that temperature and SOC (``battery_thermal.at_temperature``)."""
     at_soc = battery.at_soc(vehicle.battery, soc_frac)
-    return battery_thermal.at_temperature(vehicle.battery_thermal, at_soc, temperature_k)
+    return battery_thermal.at_temperature(vehicle.battery_thermal, at_soc, temperature_k, soc_frac)
 
 
 @jitable

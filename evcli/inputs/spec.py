@@ -854,9 +854,14 @@ class LumpedBatteryThermalSpec(SpecModel):
         min_length=2, max_length=MAX_TABLE_POINTS,
         description="The pack's resistance over the configured one, at each of temperature_c [-]",
     )  # fmt: skip
-    charge_limit_pct: list[Annotated[Number, Field(ge=0, le=100)]] = Field(
+    charge_limit_pct: list[Percent] | list[list[Percent]] = Field(
         min_length=2, max_length=MAX_TABLE_POINTS,
-        description="The charge acceptance as a share of battery.max_charge_power_kw, at each of temperature_c",
+        description="The charge acceptance as a share of battery.max_charge_power_kw, at each of temperature_c "
+        "(with charge_limit_soc_pct: a row per temperature, a value per SOC)",
+    )  # fmt: skip
+    charge_limit_soc_pct: list[Percent] | None = Field(
+        default=None, min_length=2, max_length=MAX_TABLE_POINTS,
+        description="The SOCs of charge_limit_pct's rows, rising (none: the acceptance does not change with SOC)",
     )  # fmt: skip
 
     @model_validator(mode="after")
@@ -864,15 +869,40 @@ class LumpedBatteryThermalSpec(SpecModel):
         _rising("temperature_c", self.temperature_c)
         for name in ("resistance_scale", "charge_limit_pct"):
             _one_per(name, getattr(self, name), "temperature_c", self.temperature_c)
+        by_soc = isinstance(self.charge_limit_pct[0], list)
+        if self.charge_limit_soc_pct is None:
+            if by_soc:
+                raise ValueError("charge_limit_pct has a row per temperature: give charge_limit_soc_pct, their SOCs")
+        else:
+            _rising("charge_limit_soc_pct", self.charge_limit_soc_pct)
+            if not by_soc:
+                raise ValueError(
+                    "with charge_limit_soc_pct, charge_limit_pct needs a row per temperature_c, a value per SOC"
+                )
+            for i, row in enumerate(self.charge_limit_pct):
+                _one_per(f"charge_limit_pct[{i}]", row, "charge_limit_soc_pct", self.charge_limit_soc_pct)
         return self
 
+    def charge_limit_rows_pct(self) -> list[list[float]]:
+        """The charge acceptance as a row per temperature over :meth:`charge_limit_socs_pct`  [%]."""
+        if self.charge_limit_soc_pct is None:
+            return [[value, value] for value in self.charge_limit_pct]
+        return self.charge_limit_pct
+
+    def charge_limit_socs_pct(self) -> list[float]:
+        """The SOCs of :meth:`charge_limit_rows_pct`'s columns: the config's, or the whole window  [%]."""
+        return self.charge_limit_soc_pct or [0.0, 100.0]
+
     def report_text(self, conditions) -> str:
+        rows = self.charge_limit_rows_pct()
+        socs = self.charge_limit_socs_pct()
+        by_soc = "" if self.charge_limit_soc_pct is None else f" and {socs[0]:g} to {socs[-1]:g} % SOC"
         return (
             f"lumped: {self.heat_capacity_j_per_k / 1000:g} kJ/K, {self.conductance_w_per_k:g} W/K to "
             f"{conditions.ambient_c:g} C, from {conditions.battery_start_c:g} C; resistance x "
             f"{min(self.resistance_scale):g}-{max(self.resistance_scale):g}, charge acceptance "
-            f"{min(self.charge_limit_pct):g}-{max(self.charge_limit_pct):g} % over "
-            f"{self.temperature_c[0]:g} to {self.temperature_c[-1]:g} C"
+            f"{min(map(min, rows)):g}-{max(map(max, rows)):g} % over "
+            f"{self.temperature_c[0]:g} to {self.temperature_c[-1]:g} C{by_soc}"
         )
 
 

@@ -9,9 +9,9 @@ books as the battery's):
     C dT/dt = Q - G (T - T_amb)
 
 Q is constant over a step, so the step is integrated exactly (``physics.heat``). Its temperature
-scales the pack's internal resistance and its charge acceptance by tables over temperature
-(linear between their points, held beyond), so a cold pack loses more and takes less
-regeneration.
+scales the pack's internal resistance by a table over temperature and its charge acceptance by a
+map over temperature and SOC (linear between their points, held beyond), so a cold pack loses
+more and takes less regeneration, and a full one less again.
 """
 
 
@@ -63,25 +63,36 @@ heat_stored_j = by_kind({IsothermalBattery: _isothermal_stored_j, LumpedThermalB
 
 
 @jitable
-def _lumped_factors(t, temperature_k):
+def _charge_along_soc(table, row, i, k, u):
+    """The charge-acceptance map at its temperature point ``i``, linear between its SOC points
+    ``k`` and ``k + 1`` at share ``u``  [-]."""
+    return table[row, i, k] + u * (table[row, i, k + 1] - table[row, i, k])
+
+
+@jitable
+def _lumped_factors(t, temperature_k, soc_frac):
+    """(resistance factor, charge-acceptance factor) at a temperature and a SOC: the resistance's
+    table linear over temperature, the acceptance's map bilinear over temperature and SOC  [-]."""
     i, share = tables.segment(t.temperature_axis_k, t.row, temperature_k)  # one search for both tables
+    k, u = tables.segment(t.charge_limit_soc_axis_frac, t.row, soc_frac)
+    colder = _charge_along_soc(t.charge_limit_frac, t.row, i, k, u)
     return (
         tables.in_segment(t.resistance_factor, t.row, i, share),
-        tables.in_segment(t.charge_limit_frac, t.row, i, share),
+        colder + share * (_charge_along_soc(t.charge_limit_frac, t.row, i + 1, k, u) - colder),
     )
 
 
 @jitable
-def _isothermal_battery(t, b, temperature_k):
+def _isothermal_battery(t, b, temperature_k, soc_frac):
     return b
 
 
 @jitable
-def _lumped_battery(t, b, temperature_k):
+def _lumped_battery(t, b, temperature_k, soc_frac):
     """The battery at the pack's temperature: its resistances times the table's factor, eq.
     (15)'s discharge limit with them (V_min (V_oc - V_min) / R scales as 1 / R), its charge
-    acceptance times the other factor."""
-    resistance, charge = _lumped_factors(t, temperature_k)
+    acceptance times the map's factor at that temperature and SOC."""
+    resistance, charge = _lumped_factors(t, temperature_k, soc_frac)
     return InternalResistanceBattery(
         capacity_ah=b.capacity_ah,
         open_circuit_voltage_v=b.open_circuit_voltage_v,
@@ -95,6 +106,8 @@ def _lumped_battery(t, b, temperature_k):
     )
 
 
-# at_temperature(thermal, battery, temperature_k): a battery at a SOC (an InternalResistanceBattery
-# record, ``battery.at_soc``) as it is at a pack temperature (an isothermal pack: as it is)
+# at_temperature(thermal, battery, temperature_k, soc_frac): a battery at a SOC (an
+# InternalResistanceBattery record, ``battery.at_soc``) as it is at a pack temperature (an
+# isothermal pack: as it is)
 at_temperature = by_kind({IsothermalBattery: _isothermal_battery, LumpedThermalBattery: _lumped_battery})
+

@@ -119,7 +119,8 @@ class LumpedThermalBattery(NamedTuple):  # battery_thermal kind "lumped": one he
     conductance_w_per_k: float  # to the ambient (0: no exchange)
     temperature_axis_k: np.ndarray  # (N, points), ascending: the tables' temperatures
     resistance_factor: np.ndarray  # (N, points): the pack's resistance over the configured one [-]
-    charge_limit_frac: np.ndarray  # (N, points): the charge acceptance over the configured one [-]
+    charge_limit_frac: np.ndarray  # (N, points, SOCs): the charge acceptance over the configured one [-]
+    charge_limit_soc_axis_frac: np.ndarray  # (N, SOCs), ascending: the SOCs of charge_limit_frac's columns
     row: int  # this vehicle's row of the tables (physics.tables)
 
 
