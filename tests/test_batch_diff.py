@@ -50,6 +50,8 @@ UNCHANGED_BY_MASS = {  # backward: the schedule's speeds do not depend on the ma
     "battery_end_c",
     "battery_max_c",
     "battery_heat_stored_kwh",
+    "regen_refused_kwh",  # ... and refuses no regeneration
+    "regen_refused_pct",
     # no cabin model (the Focus's): no HVAC draw, the cabin at the conditions' temperature
     "hvac_energy_kwh",
     "cabin_start_c",

@@ -224,3 +224,21 @@ def test_a_cycle_that_gives_its_outside_air_sets_the_temperatures_own(focus):
     colder, _ = run_one(spec, constant, "backward")
     assert warmer["cabin_end_c"] > colder["cabin_end_c"] and warmer["hvac_energy_kwh"] <= colder["hvac_energy_kwh"]
 
+
+@pytest.mark.parametrize("method", ["backward", "forward"])
+def test_the_regeneration_refused_is_what_a_pack_at_its_rating_would_take(focus, method):
+    """The regeneration a cold pack's map refused is the regeneration of the same config with its
+    map at 100 % everywhere (a config written so, run on its own) less its own; a pack whose map
+    takes nothing from its rating, and the isothermal pack, refuse none."""
+    descent = constant_cycle(24.0, 300.0, grade_frac=-0.08)
+    cold = variant(focus, battery_thermal=LUMPED_PACK, conditions={"ambient_c": -10.0})
+    unlimited = variant(cold, battery_thermal={**LUMPED_PACK, "charge_limit_pct": [100.0] * 4})
+    summary, _ = run_one(cold, descent, method, keep_traces=False)
+    rated, _ = run_one(unlimited, descent, method, keep_traces=False)
+    assert summary["regen_available_kwh"] == rated["regen_energy_kwh"]
+    refused_kwh = rated["regen_energy_kwh"] - summary["regen_energy_kwh"]
+    assert refused_kwh > 0.0 and summary["regen_refused_kwh"] == refused_kwh
+    assert summary["regen_refused_pct"] == pytest.approx(100.0 * refused_kwh / rated["regen_energy_kwh"], rel=1e-12)
+    for none_refused in (rated, run_one(focus, descent, method, keep_traces=False)[0]):
+        assert none_refused["regen_refused_kwh"] == 0.0 and none_refused["regen_refused_pct"] == 0.0
+        assert none_refused["regen_available_kwh"] == none_refused["regen_energy_kwh"]

@@ -9,11 +9,12 @@ import numpy as np
 from evcli.engine.drive_quality import j2951_ratings_of_batch, j2951_road_load
 from evcli.engine.executors import EXECUTORS, run, schedule_of
 from evcli.engine.records import TRACE_COLUMNS, Vehicle, vehicle_count
-from evcli.engine.summary import summary_from_totals
+from evcli.engine.summary import regen_refused, summary_from_totals
 from evcli.engine.totals import TOTALS
 from evcli.engine.trace import Trace
 from evcli.errors import SimulationError
 from evcli.inputs.cycles import CycleGrid, DriveCycle
+from evcli.physics import battery_thermal
 
 METHODS = ("backward", "forward")
 MAX_TRACE_BYTES = 4 * 2**30  # the traces one simulation may hold in memory
@@ -88,11 +89,27 @@ def simulate(
     # numpy's floating-point warnings are not how a user learns of an overflow: a figure that
     # came out infinite or NaN makes the result invalid, and the problem says which (validity.py)
     with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
-        totals, rows, speeds = run(executor, method, vehicle, driver, schedule_of(grid), keep_traces, keep_speeds)
+        schedule = schedule_of(grid)
+        totals, rows, speeds = run(executor, method, vehicle, driver, schedule, keep_traces, keep_speeds)
         named = {name: totals[:, i] for i, name in enumerate(TOTALS)}
         trace = Trace(method, grid, rows, named["driven_rows"].astype(int)) if keep_traces else None
         driven_rows = named["driven_rows"].astype(int)
-        return BatchResult(method, grid, summary_from_totals(named, vehicle, grid), trace, speeds, driven_rows)
+        summary = summary_from_totals(named, vehicle, grid)
+        summary.update(regen_refused(summary, _regen_at_rated_acceptance_kwh(executor, method, vehicle, driver,
+                                                                             schedule, grid)))  # fmt: skip
+        return BatchResult(method, grid, summary, trace, speeds, driven_rows)
+
+
+def _regen_at_rated_acceptance_kwh(executor, method, vehicle, driver, schedule, grid) -> np.ndarray | None:
+    """The regeneration of the same drive with the pack accepting its rated charge power at
+    every temperature and SOC (``battery_thermal.at_rated_acceptance``: a twin run, keeping
+    nothing but its totals), or None where the pack's kind refuses none  [kWh]."""
+    twin = battery_thermal.at_rated_acceptance(vehicle.battery_thermal)
+    if twin is None:
+        return None
+    totals, _, _ = run(executor, method, vehicle._replace(battery_thermal=twin), driver, schedule, False)
+    named = {name: totals[:, i] for i, name in enumerate(TOTALS)}
+    return summary_from_totals(named, vehicle, grid)["regen_energy_kwh"]
 
 
 def batch_j2951(result: BatchResult, vehicle: Vehicle) -> dict[str, np.ndarray]:

@@ -100,6 +100,21 @@ def summary_from_totals(t: dict[str, np.ndarray], vehicle: Vehicle, grid: CycleG
     return out
 
 
+def regen_refused(summary: dict[str, np.ndarray], available_kwh: np.ndarray | None) -> dict[str, np.ndarray]:
+    """The regeneration the pack's charge-acceptance map refused: the regeneration of the same
+    drive at the rated acceptance (``available_kwh``; None: the pack refuses none, it is this
+    run's) less this run's, in kWh and as a share of that available  [kWh, %]."""
+    regen_kwh = summary["regen_energy_kwh"]
+    available_kwh = regen_kwh if available_kwh is None else available_kwh
+    refused_kwh = available_kwh - regen_kwh
+    share_pct = np.where(available_kwh > 0.0, refused_kwh / np.maximum(available_kwh, 1e-300), 0.0)
+    return {
+        "regen_available_kwh": available_kwh,
+        "regen_refused_kwh": refused_kwh,
+        "regen_refused_pct": share_pct * units.PCT_PER_FRAC,
+    }
+
+
 def _battery_heat(t: dict, battery_loss_kwh: np.ndarray, dt_s: float) -> dict[str, np.ndarray]:
     """Where the pack's resistive loss went: to the ambient, or stored as its temperature rose
     (``physics.battery_thermal``; an isothermal pack gives it all to the ambient)  [kWh, C]."""

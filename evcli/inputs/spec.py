@@ -844,6 +844,9 @@ class LumpedBatteryThermalSpec(SpecModel):
         ("battery_max_c", "Battery temperature, highest", "C", 2),
         ("battery_heat_stored_kwh", "Battery heat stored (C x its rise)", "kWh", 4),
         ("battery_heat_to_ambient_kwh", "Battery heat given to the ambient", "kWh", 4),
+        ("regen_available_kwh", "Regeneration at the rated charge acceptance (a twin run)", "kWh", 4),
+        ("regen_refused_kwh", "Regeneration refused by the charge-acceptance map", "kWh", 4),
+        ("regen_refused_pct", "Regeneration refused, share of that available", "%", 1),
     )
     heat_capacity_j_per_k: Positive = Field(le=1e8, description="m c of the pack [J/K]")
     conductance_w_per_k: NonNegative = Field(le=1e5, description="To the ambient, G of C dT/dt = Q - G (T - T_amb)")

@@ -15,6 +15,8 @@ more and takes less regeneration, and a full one less again.
 """
 
 
+import numpy as np
+
 from evcli.physics import by_kind, heat, jitable, tables
 from evcli.physics.components import InternalResistanceBattery, IsothermalBattery, LumpedThermalBattery
 
@@ -111,3 +113,23 @@ def _lumped_battery(t, b, temperature_k, soc_frac):
 # isothermal pack: as it is)
 at_temperature = by_kind({IsothermalBattery: _isothermal_battery, LumpedThermalBattery: _lumped_battery})
 
+
+# --- the regeneration a cold pack refuses ---------------------------------------------------------
+
+
+def _isothermal_unlimited(t):
+    return None
+
+
+def _lumped_unlimited(t):
+    """The pack with its charge acceptance at its rating at every temperature and SOC (its
+    resistance as it is), or None where its map never takes anything from the rating."""
+    if np.all(t.charge_limit_frac >= 1.0):
+        return None
+    return t._replace(charge_limit_frac=np.ones_like(t.charge_limit_frac))
+
+
+# at_rated_acceptance(thermal): the thermal record whose pack accepts its rated charge power at
+# every temperature and SOC, the twin a run is driven again with to learn the regeneration its
+# charge-acceptance map refused; None for a kind (or a map) that refuses none (numpy only)
+at_rated_acceptance = by_kind({IsothermalBattery: _isothermal_unlimited, LumpedThermalBattery: _lumped_unlimited})
