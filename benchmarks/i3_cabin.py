@@ -11,7 +11,7 @@ the spread over 400 resamplings of them as the uncertainty.
 
 Check, on the other six (TripB17-B22): (a) the same balance's heater energy; (b) the closed loop,
 configs/i3_2014_winter.yaml (the i3 with this cabin) over each drive imported without its heater
-channel, from the drive's own start cabin temperature and mean ambient: the heater energy its
+channel, from the drive's own start cabin and pack temperatures in its mean ambient: the heater energy its
 proportional controller draws, and the terminal energy, against the measured.
 """
 
@@ -44,12 +44,14 @@ def heat_balance(path: Path) -> dict:
     time_s = column(frame, "time")
     cabin_c, ambient_c = column(frame, "cabin temperature"), column(frame, "ambient temperature")
     heater_w = column(frame, "heater voltage") * column(frame, "heater current")
+    pack_c = column(frame, "battery temperature")
     ok = ~(np.isnan(cabin_c) | np.isnan(ambient_c) | np.isnan(heater_w) | np.isnan(time_s))
     time_s, cabin_c, ambient_c, heater_w = time_s[ok], cabin_c[ok], ambient_c[ok], heater_w[ok]
     dt_s = np.gradient(time_s)
     return {"heater_j": float((heater_w * dt_s).sum()), "rise_k": float(cabin_c[-10:].mean() - cabin_c[:10].mean()),
             "exposure_k_s": float(((cabin_c - ambient_c) * dt_s).sum()), "start_c": float(cabin_c[:10].mean()),
-            "ambient_c": float(ambient_c.mean())}  # fmt: skip
+            "ambient_c": float(ambient_c.mean()),
+            "pack_start_c": float(pack_c[np.isfinite(pack_c)][:10].mean())}  # fmt: skip
 
 
 def fit(balances: list[dict]) -> np.ndarray:
@@ -82,7 +84,8 @@ def main() -> None:
         balance_kwh = (capacity_j_per_k * b["rise_k"] + ua_w_per_k * b["exposure_k_s"]) / 3.6e6
         cycle = drive_to_cycle(read_drive_log(paths[name]), name, leave_out=("heater",)).cycle
         spec = winter.with_values({"conditions.ambient_c": round(b["ambient_c"], 2),
-                                   "conditions.cabin_start_c": round(b["start_c"], 2)})  # fmt: skip
+                                   "conditions.cabin_start_c": round(b["start_c"], 2),
+                                   "conditions.battery_start_c": round(b["pack_start_c"], 2)})  # fmt: skip
         summary = evcli.simulate(spec, cycle, method="backward").summary("backward")
         measured_heater_kwh, measured_kwh = b["heater_j"] / 3.6e6, summary["measured_terminal_energy_kwh"]
         row = (measured_heater_kwh, balance_kwh, summary["hvac_energy_kwh"], measured_kwh,

@@ -1,11 +1,12 @@
 # configs/i3_2014.yaml on a winter morning: the same car with a lumped cabin (section cabin, docs/model.md)
 # whose heat capacity and conductance were fitted to the heater energy of seven of TU Munich's winter
-# drives (TripB02-B16; benchmarks/i3_cabin.py, docs/validation.md), reported on the other six.
+# drives (TripB02-B16; benchmarks/i3_cabin.py, docs/validation.md), reported on the other six, and a
+# lumped pack fitted to the logged pack temperatures (benchmarks/i3_pack.py), reported likewise.
 # 2014 BMW i3 (60 Ah, battery-electric, no range extender). "Published" values are BMW's figures
 # as commonly quoted in the press and spec sheets (not re-checked against the original documents
 # here); every other value is an assumption with its reason. Model and units: see the README.
 name: BMW i3 2014 (winter)
-description: configs/i3_2014.yaml with a cabin that warms up, its constants fitted to TU Munich's winter drives TripB02-B16 (benchmarks/i3_cabin.py).
+description: configs/i3_2014.yaml with a cabin that warms up and a pack with a temperature, fitted to TU Munich's drives (benchmarks/i3_cabin.py, benchmarks/i3_pack.py).
 
 body:
   mass_kg: 1331                         # published curb mass 1,195 kg (DIN) + 136 kg (EPA test weight = curb + 300 lb)
@@ -54,6 +55,13 @@ battery:
 conditions:
   ambient_c: 5                          # assumed: the winter drives' mean outside air was 5.7 C (3 to 9 C)
 
+battery_thermal:
+  kind: lumped                          # the pack's constants from TU Munich's logged pack temperatures (benchmarks/i3_pack.py, docs/validation.md)
+  heat_capacity_j_per_k: 259000         # fitted to the pack's rise over TripA01-A10 and TripB02-B16: 259 +- 65 kJ/K
+  conductance_w_per_k: 17.7             # fitted with it: 17.7 +- 8.9 W/K (to the outside air)
+  temperature_c:    [-20,  -10,    0,    5,   25,   45]
+  resistance_scale: [5.60, 3.63, 2.43, 2.01, 1.00, 0.54]  # Arrhenius, E = 0.249 +- 0.011 eV, fitted to the same drives' 1 s resistance at 4.6-30.6 C (extrapolated beyond)
+  charge_limit_pct: [5,    10,   30,  100,  100,  100]    # assumed below 5 C: the drives took 50 kW at packs of 8 C and more and never had a colder pack; a Li-ion pack is kept from fast charging toward 0 C (lithium plating)
 cabin:
   kind: lumped
   heat_capacity_j_per_k: 122600         # fitted to TripB02-B16's heater energy: 123 +- 100 kJ/K (the spread over resamplings of seven drives)
