@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import functools
 
+import llvmlite.binding as llvm
 import numpy as np
 
 from evcli.engine.drive import schedule_step
@@ -28,6 +29,13 @@ from evcli.engine.step import (
 )
 from evcli.engine.threads import share_out
 from evcli.engine.totals import add_step, initial_totals
+
+# LLVM gives up vectorising a loop that needs more run-time checks that its arrays do not overlap
+# than its -vectorize-memory-check-threshold (128): the step loop of a config with a lumped cabin
+# needs more ("loop not vectorized: too many memory checks needed", LLVM's remark; 96 against 24 ns
+# a vehicle-step, docs/performance.md). The checks run once a block-step, before its 32 lanes.
+# The option holds for what numba compiles in this process from here on, evsim's kernels.
+llvm.set_option("evsim", "-vectorize-memory-check-threshold=256")
 
 PARALLEL_FROM_VEHICLES = 64  # fewer vehicles run in one thread (a thread's start is not worth it)
 BLOCK = 32  # vehicles driven side by side, a SIMD lane each (four to an AVX2 instruction; 16: 8 % slower forward)
