@@ -195,3 +195,49 @@ def motor_efficiency_pct(motor, speed_rad_s: np.ndarray, torque_nm: np.ndarray) 
     with np.errstate(divide="ignore", invalid="ignore"):
         efficiency = np.where(mech_w > 0.0, mech_w / (mech_w + loss_w), (-mech_w - loss_w) / -mech_w)
     return np.where(inside, efficiency * units.PCT_PER_FRAC, np.nan)
+
+
+AT_LIMIT_BAND = 0.005  # a torque within 0.5 % of the envelope counts as at it
+
+
+def power_figures(trace: dict[str, np.ndarray], vehicle: Vehicle) -> dict[str, float]:
+    """One vehicle's battery power and current (peak and RMS over the drive's time, charging
+    peaks apart), its C-rate, the time its motor drove at its torque or its power limit, the
+    drivetrain's efficiency while driving and the motor's top speed, from the rows of its trace
+    it drove (``vehicle``: its records, N = 1)  [kW, A, 1/h, s, %, rpm]."""
+    dt_s = np.diff(trace["time_s"])
+    power_w, current_a = trace["battery_power_w"][1:], trace["battery_current_a"][1:]  # row 0: nothing flowed
+    duration_s = max(float(dt_s.sum()), 1e-300)
+
+    def rms(values: np.ndarray) -> float:
+        with np.errstate(over="ignore", invalid="ignore"):  # beyond a float: inf, which the outputs show as n/a
+            return float(np.sqrt((values * values * dt_s).sum() / duration_s))
+
+    def peak(values: np.ndarray) -> float:
+        return float(np.max(values, initial=0.0))
+
+    capacity_ah = float(vehicle.battery.capacity_ah[0])
+    speed_rad_s, torque_nm = trace["motor_speed_rad_s"][1:], trace["motor_torque_nm"][1:]
+    envelope_nm = powertrain.motor_torque_limit_nm(vehicle.motor, speed_rad_s)
+    peak_torque_nm, _ = motor_peaks(vehicle.motor)
+    at_envelope = (torque_nm > 0.0) & (torque_nm >= envelope_nm * (1.0 - AT_LIMIT_BAND))
+    torque_region = envelope_nm >= peak_torque_nm * (1.0 - AT_LIMIT_BAND)  # below base speed: the torque limits
+    dc_drive_w = power_w - trace["aux_power_w"][1:]  # into the inverter (and its drive-on loss)
+    wheel_w = trace["wheel_power_w"][1:]
+    drive_j = float((np.maximum(dc_drive_w, 0.0) * dt_s).sum())
+    return {
+        "battery_power_peak_kw": peak(power_w) / units.W_PER_KW,
+        "battery_charge_power_peak_kw": peak(-power_w) / units.W_PER_KW,
+        "battery_power_rms_kw": rms(power_w) / units.W_PER_KW,
+        "battery_current_peak_a": peak(current_a),
+        "battery_charge_current_peak_a": peak(-current_a),
+        "battery_current_rms_a": rms(current_a),
+        "c_rate_peak_per_h": peak(np.abs(current_a)) / capacity_ah,
+        "c_rate_rms_per_h": rms(current_a) / capacity_ah,
+        "motor_torque_limited_s": float(dt_s[at_envelope & torque_region].sum()),
+        "motor_power_limited_s": float(dt_s[at_envelope & ~torque_region].sum()),
+        "drivetrain_efficiency_pct": float((np.maximum(wheel_w, 0.0) * dt_s).sum()) / drive_j * units.PCT_PER_FRAC
+        if drive_j > 0.0
+        else float("nan"),
+        "motor_speed_max_rpm": peak(np.abs(speed_rad_s)) * units.RPM_PER_RAD_S,
+    }

@@ -167,6 +167,7 @@ def summary_document(outcome: RunOutcome) -> dict:
         "problems": outcome.problems,
         "j2951": {"forward": {k: json_number(v) for k, v in j.items()}} if (j := outcome.j2951) else {},
         "measured": outcome.measured.document() if outcome.measured else {},
+        "power": {m: {k: json_number(v) for k, v in outcome.power_figures(m).items()} for m in outcome.results},
         "validity": {
             method: {"valid": outcome.method_valid(method), "problems": outcome.method_problems.get(method, [])}
             for method in outcome.results
@@ -211,15 +212,16 @@ def report_markdown(outcome: RunOutcome, figures: list[str] = ()) -> str:
         f"cycle `{printable(cycle.name)}` (sha256 `{cycle.content_hash()[:12]}`).",
         "",
     ]
+    lines += _headline(outcome, methods)
     if outcome.valid:
         lines += ["**Valid cycle result**: the vehicle followed the cycle within its limits.", ""]
     else:
-        lines += ["**Not a valid cycle result.**", ""] + [f"- {p}" for p in outcome.problems] + [""]
+        lines += ["**Not a valid cycle result**:", ""] + [f"- {p}" for p in outcome.problems] + [""]
     notes = [*plausibility_warnings(spec, outcome.config_label), *cycle.notes]
     if notes:
         lines += ["Notes on the input:", "", *[f"- {note}" for note in notes], ""]
     lines += _vehicle_section(outcome) + _cycle_section(outcome) + _comparison_section(outcome, methods)
-    lines += _soc_floor_section(outcome, methods)
+    lines += _power_section(outcome, methods) + _soc_floor_section(outcome, methods)
     if "forward" in outcome.results:
         lines += _tracking_section(outcome)
     if outcome.measured:
@@ -235,6 +237,69 @@ def report_markdown(outcome: RunOutcome, figures: list[str] = ()) -> str:
         for name in figures:
             lines += [f"![{FIGURE_CAPTIONS.get(name, name)}]({name})", ""]
     return "\n".join(lines).rstrip() + "\n"
+
+
+def headline_method(methods: list[str]) -> str:
+    """The method a report leads with: backward, the cycle's own demand (README, "Which number to
+    quote"), where it was run."""
+    return "backward" if "backward" in methods else methods[0]
+
+
+def _headline(outcome: RunOutcome, methods: list[str]) -> list[str]:
+    """The report's answer, under its title: the consumption at the battery and from the wall, and
+    the range (its validity follows)."""
+    lead = headline_method(methods)
+    s = outcome.summary(lead)
+    others = [m for m in methods if m != lead]
+    beside = "".join(
+        f"; {m} {_pct_apart(outcome.summary(m)['consumption_kwh_per_100km'], s['consumption_kwh_per_100km'])}"
+        for m in others
+    )
+    wall = (
+        f"**{fmt_figure(s['wall_consumption_kwh_per_100km'], 2)} kWh/100 km** from the wall "
+        f"({fmt_figure(s['wall_consumption_wh_per_mi'], 1)} Wh/mi)"
+        if math.isfinite(s["wall_consumption_kwh_per_100km"])
+        else "from the wall n/a (the config has no charger)"
+    )
+    return [
+        f"**Consumption** ({lead}{beside}): **{fmt_figure(s['consumption_kwh_per_100km'], 2)} kWh/100 km** at the "
+        f"battery ({fmt_figure(s['consumption_wh_per_mi'], 1)} Wh/mi), {wall}.",
+        "",
+        f"**Range**: **{fmt_figure(s['range_km'], 1)} km** ({RANGE_BASIS[s['range_at_soc_floor']]}).",
+        "",
+    ]
+
+
+def _pct_apart(value: float, reference: float) -> str:
+    if not (math.isfinite(value) and math.isfinite(reference)) or reference == 0.0:
+        return "n/a"
+    return f"{(value / reference - 1.0) * units.PCT_PER_FRAC:+.1f} %"
+
+
+# (power_figures key, label, unit, decimals) of the report's power and current table
+POWER_ROWS = [
+    ("battery_power_peak_kw", "Battery power, peak (discharging)", "kW", 1),
+    ("battery_charge_power_peak_kw", "Battery power, peak (charging)", "kW", 1),
+    ("battery_power_rms_kw", "Battery power, RMS", "kW", 2),
+    ("battery_current_peak_a", "Battery current, peak (discharging)", "A", 1),
+    ("battery_charge_current_peak_a", "Battery current, peak (charging)", "A", 1),
+    ("battery_current_rms_a", "Battery current, RMS", "A", 1),
+    ("c_rate_peak_per_h", "C-rate, peak (current / capacity)", "1/h", 2),
+    ("c_rate_rms_per_h", "C-rate, RMS", "1/h", 2),
+    ("motor_torque_limited_s", "Driving at the motor's torque limit", "s", 1),
+    ("motor_power_limited_s", "Driving at the motor's power limit", "s", 1),
+    ("drivetrain_efficiency_pct", "Drivetrain efficiency, driving (wheel / DC into the drive)", "%", 1),
+    ("motor_speed_max_rpm", "Motor speed, highest", "rpm", 0),
+]
+
+
+def _power_section(outcome: RunOutcome, methods: list[str]) -> list[str]:
+    figures = {m: outcome.power_figures(m) for m in methods}
+    rows = [[label, unit, *(fmt_figure(figures[m][key], decimals) for m in methods)]
+            for key, label, unit, decimals in POWER_ROWS]  # fmt: skip
+    limited = [fmt_figure(outcome.summary(m)["battery_power_limited_s"], 1) for m in methods]
+    rows.append(["Driving at the battery's power limit (eq. 15)", "s", *limited])
+    return ["## Power and current", "", *markdown_table(rows, ["Quantity", "Unit", *methods])]
 
 
 def _inputs_section(outcome: RunOutcome) -> list[str]:
@@ -585,7 +650,7 @@ def _paper_section(outcome: RunOutcome, methods: list[str]) -> list[str]:
         "transmission_loss_kwh": (
             f"We assume eta_g = {spec.transmission.efficiency_pct:g} % (not in the paper). The paper's "
             f"{paper['transmission_loss_kwh']:g} kWh over the {throughput_kwh:.2f} kWh that pass our gearbox (both "
-            f"ways) would mean eta_g of about {implied_eta}."
+            f"ways) would mean eta_g of {implied_eta}."
         ),
         "battery_loss_kwh": (
             f"Same R_int = {spec.battery.internal_resistance_ohm:g} ohm and V_oc = "

@@ -12,6 +12,7 @@ from evcli.engine.drive_quality import epa_band_mps, j2951_ratings, j2951_road_l
 from evcli.engine.driver_stability import unstable_step_problems
 from evcli.engine.executors import EXECUTORS
 from evcli.engine.simulation import DEFAULT_EXECUTOR, METHODS, BatchResult, cycle_grid, simulate
+from evcli.engine.summary import power_figures
 from evcli.engine.totals import SHORTFALL_TOLERANCE_N
 from evcli.engine.validity import EPA_TOLERATED_EXCURSION_S, SHORTFALL_TOLERATED_S, always_defined, invalid_because
 from evcli.errors import ConfigError, SimulationError
@@ -71,8 +72,19 @@ class RunOutcome:
         if "forward" not in self.results:
             return None
         trace = self.trace("forward")
-        vehicle, _, _ = assemble([self.spec])
-        return j2951_ratings(trace["time_s"], trace["speed_mps"], trace["target_speed_mps"], *j2951_road_load(vehicle))
+        return j2951_ratings(trace["time_s"], trace["speed_mps"], trace["target_speed_mps"],
+                             *j2951_road_load(self.vehicle))  # fmt: skip
+
+    @functools.cached_property
+    def vehicle(self):
+        """This vehicle's component records (N = 1)."""
+        return assemble([self.spec])[0]
+
+    def power_figures(self, method: str) -> dict[str, float]:
+        """The battery's power and current, the C-rate, the time at the motor's limits, the
+        drivetrain's efficiency and the top motor speed of a method's trace
+        (``engine.summary.power_figures``)."""
+        return power_figures(self.trace(method), self.vehicle)
 
     @functools.cached_property
     def measured(self) -> MeasuredComparison | None:
