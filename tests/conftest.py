@@ -245,8 +245,10 @@ BY_SOC = {
     "charge_limit_soc_pct": [0.0, 80.0, 100.0],
     "charge_limit_pct": [[10.0, 10.0, 5.0], [40.0, 40.0, 20.0], [100.0, 100.0, 50.0], [100.0, 100.0, 50.0]],
 }
+# ... with a 1.5 kW pack heater on below 5 C (illustrative)
 KIND_EXAMPLES["battery_thermal", "lumped"] = lambda: variant(
-    load_spec(FOCUS_YAML), battery_thermal={**LUMPED_PACK, **BY_SOC}, conditions={"ambient_c": -10.0}
+    load_spec(FOCUS_YAML), battery_thermal={**LUMPED_PACK, **BY_SOC, "heater_power_w": 1500.0, "heater_below_c": 5.0},
+    conditions={"ambient_c": -10.0},
 )
 # a compact car's cabin: about 150 kJ/K of air and interior, UA 50 W/K (shell and ventilation), a
 # 5 kW resistive heater and a 2.5-COP A/C, held toward 21 C (illustrative: physics.cabin)

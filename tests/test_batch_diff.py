@@ -52,6 +52,8 @@ UNCHANGED_BY_MASS = {  # backward: the schedule's speeds do not depend on the ma
     "battery_heat_stored_kwh",
     "regen_refused_kwh",  # ... and refuses no regeneration
     "regen_refused_pct",
+    "battery_management_energy_kwh",  # ... and has no heater or chiller
+    "battery_management_heat_kwh",
     # no cabin model (the Focus's): no HVAC draw, the cabin at the conditions' temperature
     "hvac_energy_kwh",
     "cabin_start_c",

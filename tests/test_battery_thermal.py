@@ -4,6 +4,8 @@ it stores, and what the cold does to it."""
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 
@@ -19,7 +21,8 @@ FLAT = {"temperature_c": [-40.0, 60.0], "resistance_scale": [1.0, 1.0], "charge_
 def _pack(conductance_w_per_k: float, ambient_k: float = 263.15) -> LumpedThermalBattery:
     axis = np.array([[233.15, 333.15]])
     return LumpedThermalBattery(293.15, ambient_k, C_J_PER_K, conductance_w_per_k, axis, np.ones((1, 2)),
-                                np.ones((1, 2, 2)), np.array([[0.0, 1.0]]), 0)  # fmt: skip
+                                np.ones((1, 2, 2)), np.array([[0.0, 1.0]]), 0.0, 273.15, 0.0, 273.15, 1.0,
+                                0)  # fmt: skip
 
 
 @pytest.mark.parametrize("conductance_w_per_k", [0.0, 25.0])
@@ -242,3 +245,59 @@ def test_the_regeneration_refused_is_what_a_pack_at_its_rating_would_take(focus,
     for none_refused in (rated, run_one(focus, descent, method, keep_traces=False)[0]):
         assert none_refused["regen_refused_kwh"] == 0.0 and none_refused["regen_refused_pct"] == 0.0
         assert none_refused["regen_available_kwh"] == none_refused["regen_energy_kwh"]
+
+
+@pytest.mark.parametrize("method", ["backward", "forward"])
+def test_a_pack_heater_at_full_power_warms_the_pack_as_its_closed_form(focus, method):
+    """A parked Focus at -10 C with a 2 kW resistive pack heater on below 15 C (full power 2 K
+    below): for 10 minutes the pack stays below 13 C, so the heater gives 2 kW throughout and the
+    battery a constant 2.3 kW (flat tables: a constant current, so a constant I^2 R); the pack
+    follows C dT/dt = 2000 W + I^2 R - G (T - T_amb) to its exact exponential, the heater's
+    0.3333 kWh are drawn with the auxiliaries and put into the pack, and the ledger closes."""
+    pack = {**LUMPED_PACK, **FLAT, "heater_power_w": 2000.0, "heater_below_c": 15.0}
+    spec = variant(focus, battery_thermal=pack, conditions={"ambient_c": -10.0})
+    summary, trace = run_one(spec, constant_cycle(0.0, 600.0), method)
+    current_a = trace["battery_current_a"][1:]
+    assert np.ptp(current_a) == 0.0
+    heat_w = 2000.0 + current_a[0] ** 2 * spec.battery.internal_resistance_ohm
+    g, c = pack["conductance_w_per_k"], pack["heat_capacity_j_per_k"]
+    equilibrium_c = -10.0 + heat_w / g
+    expected_c = equilibrium_c + (-10.0 - equilibrium_c) * np.exp(-g * 600.0 / c)
+    assert summary["battery_end_c"] == pytest.approx(expected_c, rel=1e-9) and expected_c < 13.0
+    assert summary["battery_management_energy_kwh"] == pytest.approx(2000.0 * 600.0 / 3.6e6, rel=1e-12)
+    assert summary["battery_management_heat_kwh"] == pytest.approx(2000.0 * 600.0 / 3.6e6, rel=1e-6)
+    assert summary["aux_energy_kwh"] == pytest.approx((2000.0 + 300.0) * 600.0 / 3.6e6, rel=1e-12)
+    assert abs(summary["ledger_residual_pct"]) < 1e-6
+
+
+def test_a_pack_chiller_takes_its_cop_times_its_draw(focus):
+    """A parked Focus in 40 C air, its pack at 45 C, a 1 kW chiller of COP 2.5 on above 30 C: it
+    draws 1 kW throughout (the pack stays above 32 C) and takes 2.5 kW of heat, so the heat into
+    the pack from its management is -2.5 x the energy it drew; the pack cools as the exponential
+    toward T_amb + (I^2 R - 2500 W) / G."""
+    pack = {**LUMPED_PACK, **FLAT, "chiller_power_w": 1000.0, "chiller_above_c": 30.0, "chiller_cop": 2.5}
+    spec = variant(focus, battery_thermal=pack, conditions={"ambient_c": 40.0, "battery_start_c": 45.0})
+    summary, trace = run_one(spec, constant_cycle(0.0, 600.0), "backward")
+    drawn_kwh = 1000.0 * 600.0 / 3.6e6
+    assert summary["battery_management_energy_kwh"] == pytest.approx(drawn_kwh, rel=1e-12)
+    assert summary["battery_management_heat_kwh"] == pytest.approx(-2.5 * drawn_kwh, rel=1e-6)
+    heat_w = trace["battery_current_a"][1] ** 2 * spec.battery.internal_resistance_ohm - 2500.0
+    g, c = pack["conductance_w_per_k"], pack["heat_capacity_j_per_k"]
+    equilibrium_c = 40.0 + heat_w / g
+    expected_c = equilibrium_c + (45.0 - equilibrium_c) * np.exp(-g * 600.0 / c)
+    assert summary["battery_end_c"] == pytest.approx(expected_c, rel=1e-9) and expected_c > 32.0
+
+
+def test_a_heater_or_chiller_needs_its_set_point(focus):
+    from evcli.errors import ConfigError
+    from evcli.inputs.spec import spec_from_mapping
+
+    data = focus.model_dump()
+    for change, says in (
+        ({"heater_power_w": 2000.0}, "heater_power_w = 2000 W needs heater_below_c"),
+        ({"chiller_power_w": 800.0, "chiller_above_c": 35.0}, "chiller_power_w = 800 W needs chiller_cop"),
+        ({"heater_power_w": 2000.0, "heater_below_c": 20.0, "chiller_power_w": 800.0, "chiller_above_c": 15.0,
+          "chiller_cop": 2.0}, "chiller_above_c (15 C) must be above heater_below_c (20 C)"),
+    ):  # fmt: skip
+        with pytest.raises(ConfigError, match=re.escape(says)):
+            spec_from_mapping({**data, "battery_thermal": {**LUMPED_PACK, **change}}, "pack.yaml")

@@ -279,8 +279,22 @@ def _lumped_thermal_battery(c: Columns) -> LumpedThermalBattery:
         resistance_factor=np.ascontiguousarray(_col(c, "battery_thermal.resistance_scale")),
         charge_limit_frac=np.ascontiguousarray(units.pct_to_frac(charge_pct)),
         charge_limit_soc_axis_frac=np.ascontiguousarray(units.pct_to_frac(soc_pct)),
+        # a heater or chiller the config leaves out has no rating, so its set-point is never read
+        heater_power_w=_col(c, "battery_thermal.heater_power_w"),
+        heater_below_k=_optional_col(c, "battery_thermal.heater_below_c", 0.0) + units.ZERO_CELSIUS_K,
+        chiller_power_w=_col(c, "battery_thermal.chiller_power_w"),
+        chiller_above_k=_optional_col(c, "battery_thermal.chiller_above_c", 0.0) + units.ZERO_CELSIUS_K,
+        chiller_cop=_optional_col(c, "battery_thermal.chiller_cop", 1.0),
         row=np.arange(len(temperature_k)),
     )
+
+
+def _optional_col(c: Columns, path: str, unused: float) -> np.ndarray:
+    """A field the config may leave out (None), as a column: ``unused`` where it does (a value the
+    physics never reads then)."""
+    if path not in c:
+        return np.full(len(next(iter(c.values()))), unused)
+    return _col(c, path)
 
 
 def _charge_limit_map_pct(c: Columns) -> tuple[np.ndarray, np.ndarray]:

@@ -22,9 +22,9 @@ from evcli.engine.step import (
     feedforward_pedal_frac,
     forward_step,
     grade_along_course,
-    hvac_draw_w,
     initial_row,
     initial_state,
+    thermal_draw_w,
     vehicle_with,
 )
 from evcli.engine.threads import share_out
@@ -100,7 +100,9 @@ def kernel_for(forward: bool, keep: bool, feedforward: bool, grade: bool):
                     for j in range(width):  # vectorised
                         state = take(states, j, state0)
                         plain = take(vehicles, block + j, a_vehicle)
-                        extra_w = schedule.aux_power_w + hvac_draw_w(plain, state.cabin.temperature_k)
+                        extra_w = schedule.aux_power_w + thermal_draw_w(
+                            plain, state.battery_thermal.temperature_k, state.cabin.temperature_k
+                        )
                         one = vehicle_with(plain, take(batteries, j, battery0), extra_w)
                         driver = take(drivers, block + j, a_driver)
                         pedal = feedforward_pedal_frac(one, driver, schedule) if feedforward else 0.0
@@ -114,7 +116,9 @@ def kernel_for(forward: bool, keep: bool, feedforward: bool, grade: bool):
                     for j in range(width):  # vectorised
                         state = take(states, j, state0)
                         plain = take(vehicles, block + j, a_vehicle)
-                        extra_w = schedule.aux_power_w + hvac_draw_w(plain, state.cabin.temperature_k)
+                        extra_w = schedule.aux_power_w + thermal_draw_w(
+                            plain, state.battery_thermal.temperature_k, state.cabin.temperature_k
+                        )
                         one = vehicle_with(plain, take(batteries, j, battery0), extra_w)
                         after, row = backward_step(one, state, schedule, time_step_s)
                         put(sums, j, add_step(take(sums, j, totals0), row, state.driving, after.driving, k,

@@ -130,9 +130,10 @@ class Row(NamedTuple):
     battery_chemical_power_w: float
     soc_pct: float
     battery_temperature_c: float  # at the end of the step
-    battery_heat_to_ambient_w: float  # of its resistive loss, what the pack gave to the ambient over the step
+    battery_heat_to_ambient_w: float  # of its loss and its heater's heat, what the pack gave the ambient over the step
     cabin_temperature_c: float  # at the end of the step
     hvac_power_w: float  # the cabin's heating or cooling, drawn with the auxiliaries (in aux_power_w)
+    battery_management_power_w: float  # the pack's heater or chiller, drawn likewise (in aux_power_w)
 
 
 TRACE_COLUMNS = list(Row._fields)

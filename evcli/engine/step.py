@@ -45,20 +45,22 @@ def battery_now(vehicle, soc_frac, temperature_k):
 
 
 @jitable
-def hvac_draw_w(vehicle, cabin_temperature_k):
-    """The cabin's heating or cooling at the cabin temperature a step starts from, drawn with
-    the auxiliaries over the step (``physics.cabin``)  [W, >= 0]."""
-    return cabin.hvac_w(vehicle.cabin, cabin_temperature_k)[1]
+def thermal_draw_w(vehicle, battery_temperature_k, cabin_temperature_k):
+    """The cabin's heating or cooling (``physics.cabin``) and the pack's heater or chiller
+    (``physics.battery_thermal``) at the temperatures a step starts from, drawn with the
+    auxiliaries over the step  [W, >= 0]."""
+    hvac_w = cabin.hvac_w(vehicle.cabin, cabin_temperature_k)[1]
+    return hvac_w + battery_thermal.management_w(vehicle.battery_thermal, battery_temperature_k)[1]
 
 
 @jitable
 def vehicle_at_step(vehicle, soc_frac, battery_temperature_k, cabin_temperature_k, cycle_aux_w):
     """The vehicle as it is at a step: its battery at a SOC and a temperature (:func:`battery_now`)
-    and its auxiliaries drawing the cycle's own load ``cycle_aux_w`` and the cabin's heating or
-    cooling (:func:`hvac_draw_w`) besides the config's. The executors take it once a step, at the
+    and its auxiliaries drawing the cycle's own load ``cycle_aux_w`` and the thermal kinds' draw
+    (:func:`thermal_draw_w`) besides the config's. The executors take it once a step, at the
     state the step starts from, and every phase of the step (the feed-forward and the totals too)
     reads it (eqs. 15-16)."""
-    extra_w = cycle_aux_w + hvac_draw_w(vehicle, cabin_temperature_k)
+    extra_w = cycle_aux_w + thermal_draw_w(vehicle, battery_temperature_k, cabin_temperature_k)
     return vehicle_with(vehicle, battery_now(vehicle, soc_frac, battery_temperature_k), extra_w)
 
 
@@ -146,20 +148,21 @@ def grade_along_course(distance_m, course_m, course_grade_frac):
 @jitable
 def settle_battery(vehicle, state, flows, schedule, time_step_s):
     """Battery: (charge drawn [A s], SOC [-], still driving (1/0), the battery_thermal kind's
-    state, the heat the pack gave the ambient [W]) after a step, eq. (17) and
-    ``physics.battery_thermal``. The step that takes the SOC below the floor of its window is the
-    last one driven."""
+    state, the heat the pack gave the ambient [W], its thermal management's draw [W]) after a
+    step, eq. (17) and ``physics.battery_thermal``: the pack takes its own loss and its heater's
+    or chiller's heat. The step that takes the SOC below the floor of its window is the last one
+    driven."""
     b = vehicle.battery
     charge_used_as = state.charge_used_as + flows.battery_current_a * time_step_s
     soc = battery.soc_frac(b.initial_soc_frac, charge_used_as, b.capacity_ah)
     driving = select(soc < b.soc_min_frac, 0.0, state.driving)
     thermal = vehicle.battery_thermal
-    after = battery_thermal.state_after(
-        thermal, state.battery_thermal, flows.battery_loss_w, time_step_s, schedule.ambient_k
-    )
+    managed_w, management_draw_w = battery_thermal.management_w(thermal, state.battery_thermal.temperature_k)
+    heat_w = flows.battery_loss_w + managed_w
+    after = battery_thermal.state_after(thermal, state.battery_thermal, heat_w, time_step_s, schedule.ambient_k)
     stored_j = battery_thermal.heat_stored_j(thermal, state.battery_thermal.temperature_k, after.temperature_k)
-    to_ambient_w = flows.battery_loss_w - stored_j * (1.0 / time_step_s)
-    return charge_used_as, soc, driving, after, to_ambient_w
+    to_ambient_w = heat_w - stored_j * (1.0 / time_step_s)
+    return charge_used_as, soc, driving, after, to_ambient_w, management_draw_w
 
 
 @jitable
@@ -174,7 +177,8 @@ def settle_cabin(vehicle, state, schedule, time_step_s):
 @jitable
 def trace_row(schedule, state, acceleration_mps2, grade_frac, pedal_frac, loads, inertia_n, flows, heat):
     """The trace row of a step: the state after it and every force and power over it (``heat``:
-    the pack's heat to the ambient and the HVAC's draw over the step [W])."""
+    the pack's heat to the ambient, the HVAC's draw and the pack's thermal management's over the
+    step [W])."""
     aero_n, rolling_n, grade_n = loads
     return Row(
         time_s=schedule.end_time_s,
@@ -214,6 +218,7 @@ def trace_row(schedule, state, acceleration_mps2, grade_frac, pedal_frac, loads,
         battery_heat_to_ambient_w=heat[0],
         cabin_temperature_c=state.cabin.temperature_k - units.ZERO_CELSIUS_K,
         hvac_power_w=heat[1],
+        battery_management_power_w=heat[2],
     )
 
 
@@ -251,7 +256,7 @@ def initial_row(vehicle, state, start_time_s, target_speed_mps):
         zero, zero, zero, zero, zero, zero, zero, zero, zero, zero, zero, zero, zero, zero, zero, zero, zero,
         zero, zero, zero, zero, zero, zero, zero, voc_v + zero, zero, zero, zero,
         state.soc_frac * units.PCT_PER_FRAC, state.battery_thermal.temperature_k - units.ZERO_CELSIUS_K, zero,
-        state.cabin.temperature_k - units.ZERO_CELSIUS_K, zero,
+        state.cabin.temperature_k - units.ZERO_CELSIUS_K, zero, zero,
     )  # fmt: skip
 
 
@@ -274,7 +279,9 @@ def backward_step(vehicle, state, schedule: ScheduleStep, time_step_s):
     split = powertrain.split_wheel_force(vehicle, request_n, traction_nm, regen_nm)
     flows = powertrain.powertrain_flows(vehicle, split, mean_mps)
     # battery
-    charge_used_as, soc, driving, pack, to_ambient_w = settle_battery(vehicle, state, flows, schedule, time_step_s)
+    charge_used_as, soc, driving, pack, to_ambient_w, managed_w = settle_battery(
+        vehicle, state, flows, schedule, time_step_s
+    )
     cabin_state, hvac_w = settle_cabin(vehicle, state, schedule, time_step_s)
     after = State(
         speed_mps=state.speed_mps * 0.0 + schedule.end_speed_mps,
@@ -292,7 +299,7 @@ def backward_step(vehicle, state, schedule: ScheduleStep, time_step_s):
     loads = (aero_n, rolling_n, grade_n)
     return after, trace_row(
         schedule, after, schedule.acceleration_mps2, schedule.grade_frac, pedal, loads, inertia_n, flows,
-        (to_ambient_w, hvac_w),
+        (to_ambient_w, hvac_w, managed_w),
     )
 
 
@@ -343,7 +350,9 @@ def forward_step(vehicle, driver, state, schedule: ScheduleStep, grade_frac, fee
     split = powertrain.split_wheel_force(vehicle, request_n, traction_limit_nm, regen_limit_nm)
     flows = powertrain.powertrain_flows(vehicle, split, mean_mps)
     # battery
-    charge_used_as, soc, driving, pack, to_ambient_w = settle_battery(vehicle, state, flows, schedule, time_step_s)
+    charge_used_as, soc, driving, pack, to_ambient_w, managed_w = settle_battery(
+        vehicle, state, flows, schedule, time_step_s
+    )
     cabin_state, hvac_w = settle_cabin(vehicle, state, schedule, time_step_s)
     after = State(
         speed_mps=v_next,
@@ -359,5 +368,6 @@ def forward_step(vehicle, driver, state, schedule: ScheduleStep, grade_frac, fee
     inertia_n = road_load.inertia_force_n(vehicle.body.equivalent_mass_kg, row_acceleration)
     loads = (aero_n, rolling_n, grade_n)
     return after, trace_row(
-        schedule, after, row_acceleration, grade_frac, pedal, loads, inertia_n, flows, (to_ambient_w, hvac_w)
+        schedule, after, row_acceleration, grade_frac, pedal, loads, inertia_n, flows,
+        (to_ambient_w, hvac_w, managed_w),
     )

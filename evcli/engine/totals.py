@@ -69,6 +69,7 @@ class Totals(NamedTuple):
     hvac_power_w: float  # the cabin's heating and cooling (part of aux_power_w)
     cabin_start_c: float
     cabin_end_c: float
+    battery_management_power_w: float  # the pack's heater and chiller (part of aux_power_w)
 
 
 TOTALS = list(Totals._fields)
@@ -92,7 +93,7 @@ def initial_totals(row0, band_low_mps, band_high_mps):
         error_kmh * error_kmh, np.abs(error_kmh), outside, outside, outside, outside,
         zero, zero, zero, zero, zero - 1.0, zero - 1.0, zero, zero,
         zero, row0.battery_temperature_c, row0.battery_temperature_c, row0.battery_temperature_c,
-        zero, row0.cabin_temperature_c, row0.cabin_temperature_c,
+        zero, row0.cabin_temperature_c, row0.cabin_temperature_c, zero,
     )  # fmt: skip
 
 
@@ -159,4 +160,5 @@ def add_step(t, row, live, driving_after, step_index, band_low_mps, band_high_mp
         hvac_power_w=t.hvac_power_w + live * row.hvac_power_w,
         cabin_start_c=t.cabin_start_c,
         cabin_end_c=select(live > 0.0, row.cabin_temperature_c, t.cabin_end_c),
+        battery_management_power_w=t.battery_management_power_w + live * row.battery_management_power_w,
     )

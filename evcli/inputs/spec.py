@@ -844,6 +844,8 @@ class LumpedBatteryThermalSpec(SpecModel):
         ("battery_max_c", "Battery temperature, highest", "C", 2),
         ("battery_heat_stored_kwh", "Battery heat stored (C x its rise)", "kWh", 4),
         ("battery_heat_to_ambient_kwh", "Battery heat given to the ambient", "kWh", 4),
+        ("battery_management_energy_kwh", "Pack heater and chiller, drawn (in the auxiliaries)", "kWh", 4),
+        ("battery_management_heat_kwh", "Pack heater and chiller, heat into the pack (< 0: taken)", "kWh", 4),
         ("regen_available_kwh", "Regeneration at the rated charge acceptance (a twin run)", "kWh", 4),
         ("regen_refused_kwh", "Regeneration refused by the charge-acceptance map", "kWh", 4),
         ("regen_refused_pct", "Regeneration refused, share of that available", "%", 1),
@@ -866,6 +868,19 @@ class LumpedBatteryThermalSpec(SpecModel):
         default=None, min_length=2, max_length=MAX_TABLE_POINTS,
         description="The SOCs of charge_limit_pct's rows, rising (none: the acceptance does not change with SOC)",
     )  # fmt: skip
+    heater_power_w: NonNegative = Field(
+        default=0.0, le=20_000, description="The pack heater's rating, resistive (0: no heater), drawn from the pack"
+    )
+    heater_below_c: OptionalNumber = Field(
+        default=None, ge=-40, le=60, description="The heater heats below this pack temperature (full power 2 K below)"
+    )
+    chiller_power_w: NonNegative = Field(
+        default=0.0, le=20_000, description="The pack chiller's electrical rating (0: no chiller), drawn from the pack"
+    )
+    chiller_above_c: OptionalNumber = Field(
+        default=None, ge=-40, le=80, description="The chiller cools above this pack temperature (full power 2 K above)"
+    )
+    chiller_cop: OptionalNumber = Field(default=None, gt=0, le=8, description="Heat the chiller takes per watt drawn")
 
     @model_validator(mode="after")
     def _tables(self):
@@ -884,6 +899,15 @@ class LumpedBatteryThermalSpec(SpecModel):
                 )
             for i, row in enumerate(self.charge_limit_pct):
                 _one_per(f"charge_limit_pct[{i}]", row, "charge_limit_soc_pct", self.charge_limit_soc_pct)
+        needed = {"heater_power_w": ("heater_below_c",), "chiller_power_w": ("chiller_above_c", "chiller_cop")}
+        for power, needs in needed.items():
+            missing = [name for name in needs if getattr(self, name) is None]
+            if getattr(self, power) > 0 and missing:
+                raise ValueError(f"{power} = {getattr(self, power):g} W needs {' and '.join(missing)}")
+        if self.heater_power_w > 0 and self.chiller_power_w > 0 and not self.chiller_above_c > self.heater_below_c:
+            raise ValueError(
+                f"chiller_above_c ({self.chiller_above_c:g} C) must be above heater_below_c ({self.heater_below_c:g} C)"
+            )
         return self
 
     def charge_limit_rows_pct(self) -> list[list[float]]:
@@ -900,12 +924,17 @@ class LumpedBatteryThermalSpec(SpecModel):
         rows = self.charge_limit_rows_pct()
         socs = self.charge_limit_socs_pct()
         by_soc = "" if self.charge_limit_soc_pct is None else f" and {socs[0]:g} to {socs[-1]:g} % SOC"
+        managed = "".join(
+            [f"; heater {self.heater_power_w:g} W below {self.heater_below_c:g} C" if self.heater_power_w > 0 else "",
+             f"; chiller {self.chiller_power_w:g} W (COP {self.chiller_cop:g}) above {self.chiller_above_c:g} C"
+             if self.chiller_power_w > 0 else ""]
+        )  # fmt: skip
         return (
             f"lumped: {self.heat_capacity_j_per_k / 1000:g} kJ/K, {self.conductance_w_per_k:g} W/K to "
             f"{conditions.ambient_c:g} C, from {conditions.battery_start_c:g} C; resistance x "
             f"{min(self.resistance_scale):g}-{max(self.resistance_scale):g}, charge acceptance "
             f"{min(map(min, rows)):g}-{max(map(max, rows)):g} % over "
-            f"{self.temperature_c[0]:g} to {self.temperature_c[-1]:g} C{by_soc}"
+            f"{self.temperature_c[0]:g} to {self.temperature_c[-1]:g} C{by_soc}{managed}"
         )
 
 

@@ -61,6 +61,33 @@ def _lumped_stored_j(t, start_k, end_k):
 heat_stored_j = by_kind({IsothermalBattery: _isothermal_stored_j, LumpedThermalBattery: _lumped_stored_j})
 
 
+# --- its thermal management: a heater and a chiller -----------------------------------------------
+
+MANAGEMENT_BAND_K = 2.0  # assumed: heater and chiller reach full power 2 K past their set-points (proportional)
+
+
+@jitable
+def _isothermal_management(t, temperature_k):
+    zero = temperature_k * 0.0
+    return zero, zero
+
+
+@jitable
+def _lumped_management(t, temperature_k):
+    """(heat into the pack [W, < 0 cooling], electrical draw [W, >= 0]) of its heater (resistive,
+    COP 1) below ``heater_below_k`` and its chiller above ``chiller_above_k``, each proportional
+    over MANAGEMENT_BAND_K up to its rating, at a pack temperature."""
+    band = 1.0 / MANAGEMENT_BAND_K
+    heating_w = t.heater_power_w * np.minimum(np.maximum((t.heater_below_k - temperature_k) * band, 0.0), 1.0)
+    chilling_w = t.chiller_power_w * np.minimum(np.maximum((temperature_k - t.chiller_above_k) * band, 0.0), 1.0)
+    return heating_w - chilling_w * t.chiller_cop, heating_w + chilling_w
+
+
+# management_w(thermal, temperature_k): (heat into the pack, electrical draw) of its thermal
+# management at the temperature a step starts from, held over the step [W] (none: zeros)
+management_w = by_kind({IsothermalBattery: _isothermal_management, LumpedThermalBattery: _lumped_management})
+
+
 # --- the pack at its temperature ------------------------------------------------------------------
 
 

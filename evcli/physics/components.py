@@ -121,6 +121,11 @@ class LumpedThermalBattery(NamedTuple):  # battery_thermal kind "lumped": one he
     resistance_factor: np.ndarray  # (N, points): the pack's resistance over the configured one [-]
     charge_limit_frac: np.ndarray  # (N, points, SOCs): the charge acceptance over the configured one [-]
     charge_limit_soc_axis_frac: np.ndarray  # (N, SOCs), ascending: the SOCs of charge_limit_frac's columns
+    heater_power_w: float  # the pack heater's rating (resistive: its heat is its draw); 0: none
+    heater_below_k: float  # it heats below this temperature
+    chiller_power_w: float  # the chiller's electrical rating; 0: none
+    chiller_above_k: float  # it cools above this temperature
+    chiller_cop: float  # heat taken from the pack per watt drawn
     row: int  # this vehicle's row of the tables (physics.tables)
 
 
