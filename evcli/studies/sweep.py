@@ -27,7 +27,7 @@ from evcli.engine.simulation import DEFAULT_EXECUTOR, batch_j2951, cycle_grid, s
 from evcli.engine.validity import is_valid
 from evcli.errors import CycleError, SweepError
 from evcli.inputs.cycles import DriveCycle, resolve_cycle
-from evcli.inputs.resources import config_path, finite_number, readable, short_repr
+from evcli.inputs.resources import config_path, finite_number, printable, readable, short_repr
 from evcli.inputs.spec import VehicleSpec, _format_error, flatten_spec, following_defaults, load_spec
 
 MAX_SWEEP_VARIANTS = 10_000_000  # a limit on the work (and the table's memory) one sweep may ask for
@@ -83,13 +83,13 @@ def _number(text: str, where: str) -> float:
     try:
         return finite_number(text)
     except ValueError as exc:
-        raise SweepError(f"{where}: '{text.strip()}' {exc}") from None
+        raise SweepError(f"{where}: '{printable(text.strip())}' {exc}") from None
 
 
 def parse_vary(text: str, spec: VehicleSpec, source: str = "--vary") -> Vary:
     """``PATH=start:stop:count`` or ``PATH=a,b,c``, checked against the spec's numeric fields;
     errors name ``source`` (the option, or a sweep file's vary)."""
-    where = f"{source} {text}"
+    where = f"{source} {printable(text)}"  # one line, whatever the text holds
     path, sep, values_text = text.partition("=")
     path = path.strip()
     if not sep or not values_text.strip():
