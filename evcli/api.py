@@ -220,7 +220,7 @@ def sweep(
     method: str = "both",
     samples: int | None = None,
     seed: int = 0,
-    executor: str = "local",
+    executor: str = "compiled",
     scheduler: str | None = None,
     workers: int | None = None,
     chunk: int | None = None,
@@ -229,10 +229,10 @@ def sweep(
 ) -> Path:
     """Run a sweep into the folder ``out`` as ``evsim sweep`` does (its table, sweep.md and
     sweep.json; no figures, no traces) and return the folder; :func:`read_sweep` reads its table.
-    ``vary`` are ``PATH=start:stop:count`` or ``PATH=a,b,c``; ``executor`` is "local" (this
-    machine), "dask" (a Dask cluster: ``scheduler`` its address, or a LocalCluster of
-    ``workers`` processes) or "numpy"; ``chunk`` variants a part; ``table_format`` "auto",
-    "csv" or "parquet"."""
+    ``vary`` are ``PATH=start:stop:count`` or ``PATH=a,b,c``; ``executor`` is "compiled"
+    (this machine, numba's kernels), "numpy" (the reference) or "dask" (a Dask cluster:
+    ``scheduler`` its address, or a LocalCluster of ``workers`` processes); ``chunk`` variants a
+    part; ``table_format`` "auto", "csv" or "parquet"."""
     from evcli.outputs.folders import staged_folder
     from evcli.outputs.sweep_report import TABLE_FORMATS, table_format_for, write_sweep
     from evcli.studies.dispatch import dispatch_for

@@ -97,16 +97,17 @@ ExecutorOption = Annotated[
 ]
 
 
-# a study (batch, sweep) may also run on a Dask cluster ("local": this process, compiled)
+# a study (batch, sweep) may also run on a Dask cluster ("local", an older name of "compiled", is
+# still accepted and not shown)
 StudyExecutor = StrEnum("StudyExecutor", {name: name for name in STUDY_EXECUTORS})
 StudyExecutorOption = Annotated[
     StudyExecutor,
     typer.Option(
         "--executor",
-        metavar="local|dask|compiled|numpy",
-        help="Where the runs go: local (this machine, the compiled kernels; the default, also called "
-        "compiled), dask (a Dask cluster: --scheduler ADDRESS, or a local one of --workers processes; "
-        "pip install -e '.[dask]'), or numpy (the reference, in this process). The numbers are the same.",
+        metavar="compiled|numpy|dask",
+        help="Where the runs go: compiled (this machine, numba's kernels; the default), numpy (the "
+        "reference, in this process), or dask (a Dask cluster: --scheduler ADDRESS, or a local one of "
+        "--workers processes; pip install -e '.[dask]'). The numbers are the same.",
     ),
 ]
 SchedulerOption = Annotated[
@@ -417,7 +418,7 @@ def batch(
     ] = False,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar, no table; errors only.")] = False,
     no_plots: NoPlotsOption = False,
-    executor: StudyExecutorOption = StudyExecutor.local,
+    executor: StudyExecutorOption = StudyExecutor.compiled,
     scheduler: SchedulerOption = None,
     workers: WorkersOption = None,
 ) -> None:
@@ -528,7 +529,7 @@ def sweep(
     force: ForceOption = False,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar, no summary; errors only.")] = False,
     no_plots: NoPlotsOption = False,
-    executor: StudyExecutorOption = StudyExecutor.local,
+    executor: StudyExecutorOption = StudyExecutor.compiled,
     scheduler: SchedulerOption = None,
     workers: WorkersOption = None,
     chunk: Annotated[

@@ -26,8 +26,9 @@ WORKERS_TIMEOUT_S = 120.0  # how long to wait for a cluster's first worker (a qu
 RETRIES = 2  # runs more of a task that raised on a worker (a worker that died is the scheduler's)
 AHEAD_PER_THREAD = 2  # tasks in flight per worker thread, beyond the one whose result is awaited
 DASK_INSTALL_HINT = "pip install -e '.[dask]' (dask.distributed)"
-# where a study runs: local (this process, the compiled kernels), dask, or an engine by its name
-STUDY_EXECUTORS = ("local", "dask", "compiled", "numpy")
+# where a study runs: an engine by its name (compiled, numpy: this process) or dask; "local" is an
+# older name of compiled, still accepted
+STUDY_EXECUTORS = ("compiled", "numpy", "dask", "local")
 WORKERS_PER_CORE = 4  # a local cluster's worker is a process of ~300 MB: more than a few a core only contend
 
 
