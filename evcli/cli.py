@@ -718,12 +718,15 @@ def fit(
         ),
     ] = None,
     method: Annotated[
-        FitMethod, typer.Option("--method", help="The method whose terminal energy a drive is compared with.")
+        FitMethod,
+        typer.Option("--method", metavar="backward|forward", help="The method whose terminal energy a drive is "
+                     "compared with."),
     ] = FitMethod.backward,
     objective: Annotated[
         Objective,
         typer.Option(
             "--objective",
+            metavar="energy|bands",
             help="A drive's target: its terminal energy, or its energy in each speed band (standstill, below 50, "
             "50-90, above 90 km/h).",
         ),
@@ -1015,6 +1018,7 @@ def import_track(
         DischargeCurrent,
         typer.Option(
             "--discharge-current",
+            metavar="auto|positive|negative",
             help="The sign the log gives a discharging current; auto: decided from "
             "the drive (said in the cycle's header).",
             rich_help_panel="Columns of a vehicle log",

@@ -9,7 +9,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / "evcli"
 
 # top to bottom: a module may import its own layer and the layers below it, never one above
 LAYERS = [
-    ("faces", {"evcli", "evcli.__main__", "evcli.cli", "evcli.api"}),
+    ("faces", {"evcli", "evcli.__main__", "evcli.cli", "evcli.cli_reference", "evcli.api"}),
     ("outputs", {"evcli.outputs"}),
     ("studies", {"evcli.studies"}),
     ("engine", {"evcli.engine", "evcli.physics", "evcli.control"}),
@@ -69,6 +69,7 @@ def test_no_module_sits_loose_at_the_top():
         "__init__",
         "__main__",
         "cli",
+        "cli_reference",  # docs/cli.md's synopsis, written from the CLI (a face's own page)
         "api",
         "errors",
         "units",
