@@ -196,9 +196,11 @@ def simulate(
     cycle: DriveCycle | str,
     method: str = "both",
     executor: str = DEFAULT_EXECUTOR,
+    same_step: bool = False,
 ) -> Result | list[Result]:
     """Simulate one vehicle (a Result) or several together (a list, in order) over ``cycle``
-    with ``method`` ('backward', 'forward' or 'both')."""
+    with ``method`` ('backward', 'forward' or 'both'); ``same_step``: backward at the forward
+    step too (``evsim run --same-step``), its trace row for row with forward's."""
     methods = _methods(method)
     drive_cycle = _cycle(cycle)
     many = specs is None or not isinstance(specs, VehicleSpec | str | Path)
@@ -207,7 +209,7 @@ def simulate(
     if not spec_list:
         raise ConfigError("specs: expected a vehicle spec, a config's name or path, or a list of them (got none)")
     labels = [spec.name for spec in spec_list]
-    results = [Result(o) for o in run_vehicles(spec_list, labels, drive_cycle, methods, executor)]
+    results = [Result(o) for o in run_vehicles(spec_list, labels, drive_cycle, methods, executor, same_step)]
     return results if many else results[0]
 
 

@@ -208,6 +208,14 @@ def run(
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="Print nothing but errors.")] = False,
     no_plots: NoPlotsOption = False,
     executor: ExecutorOption = Executor.compiled,
+    same_step: Annotated[
+        bool,
+        typer.Option(
+            "--same-step",
+            help="Run backward at the forward step (simulation.time_step_s) too, so that backward.csv and "
+            "forward.csv line up row for row (backward otherwise runs on the cycle's own samples).",
+        ),
+    ] = False,
 ) -> None:
     """Simulate one vehicle over one cycle; write forward.csv, backward.csv, report.md, summary.json
     and the figures (PNG, embedded in report.md).
@@ -224,7 +232,7 @@ def run(
         target = out if out is not None else Path("outputs") / f"{config_path.stem}-{drive_cycle.name}"
         check_writable(target)  # before the simulation, not after it
         with _noting_compiles(executor, quiet):
-            outcome = run_vehicle(spec, config, drive_cycle, methods, executor.value)
+            outcome = run_vehicle(spec, config, drive_cycle, methods, executor.value, same_step)
         files = run_folder_files(outcome, plots=not no_plots)
         written = write_folder(target, files, force=force)
     except EvsimError as exc:

@@ -97,10 +97,15 @@ class RunOutcome:
 
 
 def run_vehicle(
-    spec: VehicleSpec, config_label: str, cycle: DriveCycle, methods=METHODS, executor: str = DEFAULT_EXECUTOR
+    spec: VehicleSpec,
+    config_label: str,
+    cycle: DriveCycle,
+    methods=METHODS,
+    executor: str = DEFAULT_EXECUTOR,
+    same_step: bool = False,
 ) -> RunOutcome:
     """Simulate one vehicle over one cycle with each method and check the result's validity."""
-    return run_vehicles([spec], [config_label], cycle, methods, executor)[0]
+    return run_vehicles([spec], [config_label], cycle, methods, executor, same_step)[0]
 
 
 def check_driver_steps(specs, config_labels, methods=METHODS) -> None:
@@ -133,20 +138,21 @@ def check_executor(executor) -> None:
 
 
 def run_vehicles(
-    specs, config_labels, cycle: DriveCycle, methods=METHODS, executor: str = DEFAULT_EXECUTOR
+    specs, config_labels, cycle: DriveCycle, methods=METHODS, executor: str = DEFAULT_EXECUTOR, same_step: bool = False
 ) -> list[RunOutcome]:
     """Simulate several vehicles over one cycle together, one batch per method and group of
     shared kinds (the engines' batch dimension); each outcome is number for number that of its
     own ``run_vehicle``. A forward run at a step its driver is not stable at is refused
-    (:func:`check_driver_steps`)."""
+    (:func:`check_driver_steps`). Each method runs on its own grid (``simulation.cycle_grid``:
+    backward on the cycle's samples), or with ``same_step`` both on the configured step, so
+    that their traces line up row for row."""
     check_executor(executor)
     groups = [(group, assemble([specs[i] for i in group])) for group in kind_groups(specs)]
     _refuse_unstable_steps(groups, config_labels, methods)
     outcomes: list[RunOutcome | None] = [None] * len(specs)
     for group, (vehicle, driver, time_step_s) in groups:
-        results = {
-            m: simulate(m, vehicle, driver, cycle_grid(m, cycle, time_step_s), executor=executor) for m in methods
-        }
+        grids = {m: cycle.on_grid(time_step_s) if same_step else cycle_grid(m, cycle, time_step_s) for m in methods}
+        results = {m: simulate(m, vehicle, driver, grids[m], executor=executor) for m in methods}
         for position, index in enumerate(group):
             outcome = RunOutcome(specs[index], readable(config_labels[index]), cycle, results, position)
             outcome.method_problems = validity_problems(outcome)
