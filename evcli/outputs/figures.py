@@ -9,6 +9,8 @@ visible.
 from __future__ import annotations
 
 import io
+import textwrap
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -19,6 +21,9 @@ from evcli.engine.summary import motor_efficiency_pct
 from evcli.inputs.resources import printable
 from evcli.physics import powertrain
 
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
 MAX_POINTS = 1500
 MAX_SWEEP_POINTS = 5000  # dots per sweep figure
 SIZE_IN = (9.0, 4.2)
@@ -26,6 +31,11 @@ DPI = 110
 COLORS = {"backward": "#1f77b4", "forward": "#d62728", "target": "#444444"}
 # backward dashed over forward solid: where the two agree, both stay visible
 STYLES = {"backward": {"linestyle": (0, (4, 2)), "linewidth": 1.0}, "forward": {"linestyle": "-", "linewidth": 0.8}}
+TITLE_CHARACTERS = 100  # a title longer than this (a long vehicle or cycle name) goes on more lines
+ERROR_AXIS_MARGIN = 1.3  # the speed-error axis reaches 30 % beyond the largest error
+MIN_ERROR_AXIS_KMH = 0.001  # ... and at least this far: a drive that tracks exactly still gets an axis
+CONTOUR_LABEL_AWAY = 0.12  # a contour is labelled where it lies farthest from the plot's edges, in shares of it
+SWEEP_MARKS = {"backward": "o", "forward": "^"}  # a sweep coloured by a parameter tells its methods by mark
 LEGEND = {"loc": "upper left", "bbox_to_anchor": (1.005, 1.0), "fontsize": 8, "borderaxespad": 0.0}  # beside the data
 RUN_FIGURES = {
     "speed.png": "Target and actual speed with the EPA tolerance band, and the speed error",
@@ -64,26 +74,64 @@ def _png(fig) -> bytes:
     return buffer.getvalue()
 
 
+def texts_outside(fig) -> list[str]:
+    """The texts of a figure, drawn (its titles, axis and tick labels, legends, annotations), that
+    reach beyond its edges, each as its text and its box in pixels; none in a figure whose every
+    word can be read."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.text import Text
+
+    canvas = FigureCanvasAgg(fig)
+    canvas.draw()
+    renderer, edges = canvas.get_renderer(), fig.bbox
+    undrawn = _undrawn_tick_labels(fig)
+    outside = []
+    for text in fig.findobj(Text):
+        if not (text.get_visible() and text.get_text().strip()) or id(text) in undrawn:
+            continue
+        box = text.get_window_extent(renderer)
+        if box.x0 < edges.x0 - 0.5 or box.y0 < edges.y0 - 0.5 or box.x1 > edges.x1 + 0.5 or box.y1 > edges.y1 + 0.5:
+            outside.append(f"{text.get_text()!r} at x {box.x0:.0f}-{box.x1:.0f}, y {box.y0:.0f}-{box.y1:.0f} px "
+                           f"(figure {edges.width:.0f} x {edges.height:.0f})")  # fmt: skip
+    return outside
+
+
+def _undrawn_tick_labels(fig) -> set[int]:
+    """The ids of the tick labels matplotlib does not draw: those of ticks beyond the axis's view."""
+    undrawn = set()
+    for ax in fig.axes:
+        for axis in (ax.xaxis, ax.yaxis):
+            low, high = sorted(axis.get_view_interval())
+            slack = 1e-9 * (high - low)
+            for tick in axis.get_major_ticks() + axis.get_minor_ticks():
+                if not low - slack <= tick.get_loc() <= high + slack:
+                    undrawn |= {id(tick.label1), id(tick.label2)}
+    return undrawn
+
+
 def _thin(*arrays: np.ndarray) -> list[np.ndarray]:
     step = max(1, int(np.ceil(len(arrays[0]) / MAX_POINTS)))
     return [a[::step] for a in arrays]
 
 
 def _figure(title: str, rows: int = 1, height_in: float | None = None) -> tuple:
-    """A new figure of ``rows`` axes sharing x, ``height_in`` high, titled; and its axes."""
-    fig, axes = _new_figure(rows, height_in or SIZE_IN[1])
-    fig.suptitle(title, fontsize=12)
+    """A new figure of ``rows`` axes sharing x, ``height_in`` high, titled (a long title on
+    lines of TITLE_CHARACTERS, the axes below them); and its axes."""
+    lines = textwrap.wrap(title, TITLE_CHARACTERS) or [""]
+    fig, axes = _new_figure(rows, height_in or SIZE_IN[1], title_lines=len(lines))
+    fig.suptitle("\n".join(lines), fontsize=12)
     return fig, axes
 
 
-def _new_figure(rows: int, height: float) -> tuple:
+def _new_figure(rows: int, height: float, title_lines: int = 1) -> tuple:
     from matplotlib.figure import Figure  # imported on first use: evsim without figures never pays for it
     from matplotlib.ticker import MaxNLocator
 
     fig = Figure(figsize=(SIZE_IN[0], height))
     # fixed margins: a layout engine would cost more than the drawing
     # the right margin holds the legends, outside the data
-    fig.subplots_adjust(left=0.08, right=0.78, top=1 - 0.45 / height, bottom=0.5 / height + 0.03, hspace=0.12)
+    fig.subplots_adjust(left=0.1, right=0.78, top=1 - (0.45 + 0.2 * (title_lines - 1)) / height,
+                        bottom=0.5 / height + 0.03, hspace=0.12)  # fmt: skip
     axes = fig.subplots(rows, 1, sharex=True, squeeze=False)[:, 0].tolist()
     for ax in axes:
         ax.grid(True, alpha=0.3)
@@ -94,8 +142,18 @@ def _new_figure(rows: int, height: float) -> tuple:
 
 
 def run_figures(outcome) -> dict[str, bytes]:
-    """The eight figures of a run (``RunOutcome``), and two more over a measured drive: name ->
-    PNG bytes."""
+    """The figures of a run (:func:`run_figure_objects`) as PNG files: name -> bytes."""
+    return {name: _png(fig) for name, fig in run_figure_objects(outcome).items()}
+
+
+def range_figure(outcome) -> bytes:
+    """The figure of a range test (:func:`range_figure_object`) as a PNG file."""
+    return _png(range_figure_object(outcome))
+
+
+def run_figure_objects(outcome) -> dict:
+    """The eight figures of a run (``RunOutcome``), two more over a measured drive, one more with a
+    temperature model: name -> matplotlib Figure."""
     methods = sorted(outcome.results, key=lambda m: m != "forward")  # forward first, backward drawn over it
     traces = {m: outcome.trace(m) for m in methods}
     label = plain_text(f"{outcome.spec.name} on {outcome.cycle.name}")
@@ -129,7 +187,7 @@ def run_figures(outcome) -> dict[str, bytes]:
     }
 
 
-def _temperatures(spec, traces, label: str) -> bytes:
+def _temperatures(spec, traces, label: str) -> Figure:
     """The pack's and the cabin's temperature (those that have a model) and the outside air's
     against time; below, the cabin's heating and cooling drawn from the battery."""
     cabin = spec.cabin.HAS_TEMPERATURE
@@ -161,10 +219,10 @@ def _temperatures(spec, traces, label: str) -> bytes:
         axes[1].set_ylabel("heating and cooling [kW]")
         axes[1].legend(**LEGEND)
     axes[-1].set_xlabel("time [s]")
-    return _png(fig)
+    return fig
 
 
-def _measured_energy(comparison, cycle, methods: list[str], label: str) -> bytes:
+def _measured_energy(comparison, cycle, methods: list[str], label: str) -> Figure:
     """The running terminal energy against the distance, measured and each method's, over the
     cycle's speed against the same distance."""
     fig, (top, bottom) = _figure(f"Terminal energy, measured and simulated: {label}", rows=2, height_in=5.2)
@@ -180,10 +238,10 @@ def _measured_energy(comparison, cycle, methods: list[str], label: str) -> bytes
     bottom.set_ylabel("speed [km/h]")
     bottom.set_xlabel("distance [km]")
     bottom.legend(**LEGEND)
-    return _png(fig)
+    return fig
 
 
-def _measured_power(comparison, methods: list[str], label: str) -> bytes:
+def _measured_power(comparison, methods: list[str], label: str) -> Figure:
     """Each second's mean terminal power, measured and each method's, against time."""
     fig, (ax,) = _figure(f"Battery power, measured and simulated: {label}")
     t = comparison.time_s[1:]
@@ -196,10 +254,10 @@ def _measured_power(comparison, methods: list[str], label: str) -> bytes:
     ax.set_ylabel("terminal power [kW] (+ discharge)")
     ax.set_xlabel("time [s]")
     ax.legend(**LEGEND)
-    return _png(fig)
+    return fig
 
 
-def _speed(trace, method: str, band, label: str) -> bytes:
+def _speed(trace, method: str, band, label: str) -> Figure:
     fig, (top, bottom) = _figure(f"Speed: {label}", rows=2, height_in=5.2)
     lower, upper = band
     t, lo, hi, target, speed = _thin(
@@ -215,17 +273,27 @@ def _speed(trace, method: str, band, label: str) -> bytes:
     top.plot(t, speed, color=COLORS[method], **STYLES["backward"], label=f"actual ({method})")
     top.set_ylabel("speed [km/h]")
     top.legend(**LEGEND)
-    # the error against the band: inside the green, the drive is within the EPA tolerance
-    bottom.fill_between(t, lo - target, hi - target, color="#2ca02c", alpha=0.2, linewidth=0, label=band_label)
-    bottom.plot(t, speed - target, color=COLORS[method], linewidth=0.8, label=f"actual - target ({method})")
+    # the error on an axis of its own size; the band where it lies within that axis (inside the
+    # green, the drive is within the EPA tolerance), else a note that it lies beyond it
+    error = speed - target
+    largest_kmh = float(np.max(np.abs(trace["speed_error_mps"]), initial=0.0)) * units.KMH_PER_MPS  # every row's
+    reach = max(ERROR_AXIS_MARGIN * largest_kmh, MIN_ERROR_AXIS_KMH)
+    narrowest = float(np.min(hi - target, initial=np.inf))  # its upper side (the lower one stops at 0 km/h)
+    if narrowest <= reach:
+        bottom.fill_between(t, lo - target, hi - target, color="#2ca02c", alpha=0.2, linewidth=0, label=band_label)
+    else:
+        bottom.plot([], [], " ", label=f"EPA band: {narrowest:.1f} km/h\nor more, beyond this axis")
+    bottom.plot(t, error, color=COLORS[method], linewidth=0.8, label=f"actual - target ({method})")
+    bottom.set_ylim(-reach, reach)
+    bottom.ticklabel_format(axis="y", style="sci", scilimits=(-2, 3))  # small errors: 2 (x 1e-3), not 0.002
     bottom.axhline(0.0, color="black", linewidth=0.5)
     bottom.set_ylabel("speed error [km/h]")
     bottom.set_xlabel("time [s]")
     bottom.legend(**LEGEND)
-    return _png(fig)
+    return fig
 
 
-def _pedals(traces, label: str) -> bytes:
+def _pedals(traces, label: str) -> Figure:
     fig, axes = _figure(f"Pedals: {label}", rows=2, height_in=5.2)
     for ax, column, name in zip(
         axes, ("accelerator_pos_frac", "brake_pos_frac"), ("accelerator", "brake"), strict=True
@@ -238,10 +306,10 @@ def _pedals(traces, label: str) -> bytes:
         ax.set_ylim(-3, 103)
         ax.legend(**LEGEND)
     axes[-1].set_xlabel("time [s]")
-    return _png(fig)
+    return fig
 
 
-def _lines(traces, column: str, ylabel: str, title: str) -> bytes:
+def _lines(traces, column: str, ylabel: str, title: str) -> Figure:
     fig, (ax,) = _figure(title)
     for method, trace in traces.items():
         t, y = _thin(trace["time_s"], trace[column])
@@ -249,10 +317,10 @@ def _lines(traces, column: str, ylabel: str, title: str) -> bytes:
     ax.set_xlabel("time [s]")
     ax.set_ylabel(ylabel)
     ax.legend(**LEGEND)
-    return _png(fig)
+    return fig
 
 
-def range_figure(outcome) -> bytes:
+def range_figure_object(outcome) -> Figure:
     """A range test (``RangeOutcome``): each engine's SOC against the distance driven, the end of
     each repetition marked, the floor of the SOC window drawn."""
     label = plain_text(f"{outcome.spec.name} on {outcome.unit.name} repeated")
@@ -263,16 +331,16 @@ def range_figure(outcome) -> bytes:
         ax.plot(distance_km, soc_pct, color=COLORS[method], **STYLES[method], label=f"{method}: {e.range_km:.1f} km")
         ends_km = np.cumsum([r.distance_km for r in e.repetitions if r.complete])
         ends_soc = [r.end_soc_pct for r in e.repetitions if r.complete]
-        ax.plot(ends_km, ends_soc, "o", color=COLORS[method], markersize=3.5, label=f"{method}: end of a repetition")
+        ax.plot(ends_km, ends_soc, "o", color=COLORS[method], markersize=3.5, label=f"{method}: repetitions' ends")
     floor_pct = outcome.spec.battery.soc_min_pct
     ax.axhline(floor_pct, color=COLORS["target"], linewidth=0.8, linestyle=":", label=f"SOC floor {floor_pct:g} %")
     ax.set_xlabel("distance driven [km]")
     ax.set_ylabel("SOC [%]")
     ax.legend(**LEGEND)
-    return _png(fig)
+    return fig
 
 
-def _speed_power(traces, cycle, label: str) -> bytes:
+def _speed_power(traces, cycle, label: str) -> Figure:
     has_grade = bool(cycle.has_grade)
     rows = 4 if has_grade else 2
     fig, axes = _figure(f"Speed and battery power: {label}", rows=rows, height_in=2.6 * rows)
@@ -284,7 +352,7 @@ def _speed_power(traces, cycle, label: str) -> bytes:
         top.plot(t, v, color=COLORS[method], **STYLES[method], label=method)
         power.plot(t, p, color=COLORS[method], **STYLES[method], label=method)
     top.set_ylabel("speed [km/h]")
-    power.set_ylabel("battery power [kW]\n(+ discharge)")
+    power.set_ylabel("battery kW (+ discharge)")
     power.axhline(0.0, color="black", linewidth=0.5)
     if has_grade:  # the grade each vehicle met where it was (the two differ where forward fell behind)
         grade = axes[2]
@@ -297,12 +365,12 @@ def _speed_power(traces, cycle, label: str) -> bytes:
         height = axes[3]  # the road's profile along the schedule
         t, h = _thin(cycle.time_s, cycle.profile_m())
         height.plot(t, h, color=COLORS["target"], linewidth=0.9, label="road height (schedule)")
-        height.set_ylabel("height from the\nstart [m]")
+        height.set_ylabel("height from start [m]")
         height.legend(**LEGEND)
     axes[-1].set_xlabel("time [s]")
     top.legend(**LEGEND)
     power.legend(**LEGEND)
-    return _png(fig)
+    return fig
 
 
 # the energy ledger of the summary (engine.summary), from the wheels to the battery: the parts
@@ -318,7 +386,7 @@ ENERGY_PARTS = [
 ]
 
 
-def _energy(summaries: dict, label: str) -> bytes:
+def _energy(summaries: dict, label: str) -> Figure:
     """A waterfall per method: each part of the ledger stacked on the ones before it, ending in the
     battery's net energy; the ledger's residual beside the legend."""
     fig, (ax,) = _figure(f"Where the battery's net energy went: {label}")
@@ -342,27 +410,34 @@ def _energy(summaries: dict, label: str) -> bytes:
     ax.set_xticks(x, names, fontsize=7, rotation=20, ha="right")
     ax.set_ylabel("energy [kWh]")
     ax.legend(**LEGEND)
-    return _png(fig)
+    return fig
 
 
 EFFICIENCY_LEVELS_PCT = [80, 85, 88, 90, 92, 94, 95, 96]  # the contours of the motor's efficiency
 
 
-def _motor_map(spec, traces, label: str) -> bytes:
+def _motor_map(spec, traces, label: str) -> Figure:
     fig, (ax,) = _figure(f"Motor operating points: {label}", height_in=4.8)
-    top_rpm = max(float(np.max(t["motor_speed_rad_s"])) for t in traces.values()) * units.RPM_PER_RAD_S * 1.15
-    rpm = np.linspace(0.0, max(top_rpm, 1.0), 400)
     motor = assemble([spec])[0].motor
+    reached_rpm = max(float(np.max(t["motor_speed_rad_s"])) for t in traces.values()) * units.RPM_PER_RAD_S
+    top = _top_speed_rpm(motor)  # the envelope's end, drawn whole where the kind has one
+    rpm = np.linspace(0.0, max(reached_rpm * 1.15, top * 1.02 if top is not None else 0.0, 1.0), 400)
     limit = powertrain.motor_torque_limit_nm(motor, rpm / units.RPM_PER_RAD_S)
     # the motor's own efficiency over the envelope, both signs of torque, as contours
     torque_nm = np.linspace(-1.0, 1.0, 241) * max(float(np.max(limit)), 1.0)
     efficiency = motor_efficiency_pct(motor, (rpm / units.RPM_PER_RAD_S)[None, :], torque_nm[:, None])
     if np.isfinite(efficiency).any():
         lines = ax.contour(rpm, torque_nm, efficiency, levels=EFFICIENCY_LEVELS_PCT, colors="#2ca02c", linewidths=0.7)
-        ax.clabel(lines, fmt="%g %%", fontsize=7)
+        spots = _contour_label_spots(lines, rpm[-1], float(torque_nm[-1]))
+        if spots:
+            ax.clabel(lines, fmt="%g %%", fontsize=7, manual=spots)
         ax.plot([], [], color="#2ca02c", linewidth=0.7, label="motor efficiency [%]")
     ax.plot(rpm, limit, color="black", linewidth=1.2, label=f"motoring limit\n({spec.motor.kind} envelope)")
     ax.plot(rpm, -limit, color="black", linewidth=1.2, linestyle="--", label="regenerating limit")
+    ax.axvline(reached_rpm, color="grey", linewidth=0.8, linestyle=":",
+               label=f"highest in this run\n{reached_rpm:.0f} rpm")  # fmt: skip
+    if top is not None:
+        ax.axvline(top, color="black", linewidth=0.8, linestyle="-.", label=f"motor top speed\n{top:.0f} rpm")
     for method, trace in traces.items():
         moving = trace["motor_speed_rad_s"] > 0
         s, tq = _thin(trace["motor_speed_rad_s"][moving] * units.RPM_PER_RAD_S, trace["motor_torque_nm"][moving])
@@ -371,7 +446,37 @@ def _motor_map(spec, traces, label: str) -> bytes:
     ax.set_xlabel("motor speed [rpm]")
     ax.set_ylabel("motor torque [N m]")
     ax.legend(**LEGEND, markerscale=3)
-    return _png(fig)
+    return fig
+
+
+def _contour_label_spots(lines, right_rpm: float, top_nm: float) -> list[tuple[float, float]]:
+    """One place a contour level: the point of its line farthest from the plot's edges and axes
+    (its speed and torque as shares of the plot's, the nearest edge's), if that is at least
+    CONTOUR_LABEL_AWAY in; contours crowd together at the origin and run out at the edges, where
+    no label can be read."""
+    spots = []
+    for level_segments in lines.allsegs:
+        points = [p for segment in level_segments for p in segment]
+        if not points:
+            continue
+        points = np.array(points)
+        speed_share, torque_share = points[:, 0] / max(right_rpm, 1e-9), np.abs(points[:, 1]) / max(top_nm, 1e-9)
+        away = np.minimum.reduce([speed_share, 1.0 - speed_share, torque_share, 1.0 - torque_share])
+        best = int(np.argmax(away))
+        if away[best] >= CONTOUR_LABEL_AWAY:
+            spots.append((float(points[best, 0]), float(points[best, 1])))
+    return spots
+
+
+def _top_speed_rpm(motor) -> float | None:
+    """The speed above which the motor's envelope gives no torque (a map's last speed), or None for
+    a kind whose envelope has no end  [rpm]."""
+    from evcli.engine.summary import ENVELOPE_SPEEDS_RAD_S
+
+    limit = powertrain.motor_torque_limit_nm(motor, ENVELOPE_SPEEDS_RAD_S)
+    if limit[-1] > 0.0:
+        return None
+    return float(ENVELOPE_SPEEDS_RAD_S[np.flatnonzero(limit > 0.0)[-1]]) * units.RPM_PER_RAD_S
 
 
 def batch_figure(documents: list[dict]) -> bytes:
@@ -503,14 +608,28 @@ def sweep_figures(
 
 def _sweep_pngs(table: dict[str, np.ndarray], results: dict, note: str) -> list[bytes]:
     """The sweep figures of the variants drawn, in ``table``'s order."""
-    pngs = []
-    for path, values in table.items():
+    return [_png(fig) for fig in sweep_figure_objects(table, results, note)]
+
+
+def sweep_figure_objects(table: dict[str, np.ndarray], results: dict, note: str) -> list:
+    """One figure per varied parameter, in ``table``'s order: consumption and range against it.
+    With more than one parameter varied, the points are coloured by the next one (a colour bar
+    says its values) and the methods told apart by their marks."""
+    paths = list(table)
+    figures = []
+    for i, (path, values) in enumerate(table.items()):
         quantity = axis_label(path)
         fig, (top, bottom) = _figure(f"Consumption and range against {quantity}{note}", rows=2, height_in=5.2)
+        other = paths[(i + 1) % len(paths)] if len(paths) > 1 else None
+        scatter = None
         for method, r in results.items():
             ok = r["valid"] == 1.0 if "valid" in r else np.ones(len(values), dtype=bool)
             for ax, key in zip((top, bottom), SWEEP_METRICS, strict=True):
-                ax.plot(values[ok], r[key][ok], ".", markersize=4, alpha=0.5, color=COLORS[method], label=method)
+                if other is None:
+                    ax.plot(values[ok], r[key][ok], ".", markersize=4, alpha=0.5, color=COLORS[method], label=method)
+                else:
+                    scatter = ax.scatter(values[ok], r[key][ok], c=table[other][ok], cmap="viridis", s=12, alpha=0.7,
+                                         marker=SWEEP_MARKS[method], label=method)  # fmt: skip
                 if not ok.all():  # invalid results are drawn, marked, never passed off as valid
                     ax.plot(values[~ok], r[key][~ok], "x", markersize=4, alpha=0.6, color="#999999",
                             label=f"{method}: not a valid result")  # fmt: skip
@@ -519,5 +638,8 @@ def _sweep_pngs(table: dict[str, np.ndarray], results: dict, note: str) -> list[
         bottom.set_xlabel(quantity)
         top.legend(**LEGEND)
         bottom.legend(**LEGEND)
-        pngs.append(_png(fig))
-    return pngs
+        if scatter is not None:
+            bar = fig.colorbar(scatter, ax=[top, bottom], location="right", fraction=0.03, pad=0.2, anchor=(0.0, 0.0))
+            bar.set_label(axis_label(other), fontsize=8)
+        figures.append(fig)
+    return figures

@@ -505,6 +505,9 @@ def sweep_markdown(plan: SweepPlan, variants: SweepVariants, statistics: SweepSt
         if len(problems) > 50:
             lines.append(f"- ... and {len(problems) - 50} more (all in {table_name})")
         lines.append("")
-    for name in figures:
-        lines += [f"![Consumption and range]({name})", ""]
+    if figures:
+        from evcli.outputs.figures import axis_label
+
+        for name, path in zip(figures, table, strict=True):  # one figure a varied parameter, in its order
+            lines += [f"![Consumption and range against {axis_label(path)}]({name})", ""]
     return "\n".join(lines)
