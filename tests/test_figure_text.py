@@ -53,6 +53,10 @@ def test_no_text_of_any_figure_reaches_beyond_its_edges():
     results = {"backward": {"consumption_kwh_per_100km": np.linspace(10, 14, 9), "range_km": np.linspace(150, 110, 9)}}
     for i, fig in enumerate(figures.sweep_figure_objects(table, results, "")):
         found[f"sweep {i}"] = figures.texts_outside(fig)
+    import json
+
+    baseline = json.loads((REPO / "tests" / "baselines" / "batch.json").read_text())  # every bundled config
+    found["batch"] = figures.texts_outside(figures.batch_figure_object(baseline["runs"]))
     assert {name: texts for name, texts in found.items() if texts} == {}
     assert any(name.endswith("measured_energy.png") for name in found)  # the cases hold what they are for
     assert any(name.endswith("temperatures.png") for name in found)

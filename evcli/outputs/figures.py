@@ -35,6 +35,9 @@ TITLE_CHARACTERS = 100  # a title longer than this (a long vehicle or cycle name
 ERROR_AXIS_MARGIN = 1.3  # the speed-error axis reaches 30 % beyond the largest error
 MIN_ERROR_AXIS_KMH = 0.001  # ... and at least this far: a drive that tracks exactly still gets an axis
 CONTOUR_LABEL_AWAY = 0.12  # a contour is labelled where it lies farthest from the plot's edges, in shares of it
+BATCH_PALETTE = ["#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22",
+                 "#17becf", "#393b79", "#637939", "#8c6d31", "#843c39", "#7b4173", "#3182bd"]  # fmt: skip
+BATCH_NAME_CHARACTERS = 34  # a vehicle's name in the batch figure's legend goes on lines of this length
 SWEEP_MARKS = {"backward": "o", "forward": "^"}  # a sweep coloured by a parameter tells its methods by mark
 LEGEND = {"loc": "upper left", "bbox_to_anchor": (1.005, 1.0), "fontsize": 8, "borderaxespad": 0.0}  # beside the data
 RUN_FIGURES = {
@@ -480,8 +483,16 @@ def _top_speed_rpm(motor) -> float | None:
 
 
 def batch_figure(documents: list[dict]) -> bytes:
-    """Consumption of every config on every cycle, per method; a result that is not valid is drawn
-    hatched (and said in the legend), never passed off as valid."""
+    """Consumption of every config on every cycle (:func:`batch_figure_object`), as a PNG."""
+    return _png(batch_figure_object(documents))
+
+
+def batch_figure_object(documents: list[dict]) -> Figure:
+    """Consumption of every config on every cycle, per method: a colour a vehicle (its name, on
+    lines of BATCH_NAME_CHARACTERS, in the legend), backward light and forward dark; a result
+    that is not valid is drawn hatched (and said in the legend), never passed off as valid."""
+    from matplotlib.patches import Patch
+
     vehicles = list(dict.fromkeys(d["vehicle"]["name"] for d in documents))
     cycles = list(dict.fromkeys(d["cycle"]["name"] for d in documents))
     methods = list(documents[0]["methods"])
@@ -489,8 +500,11 @@ def batch_figure(documents: list[dict]) -> bytes:
     x = np.arange(len(cycles))
     slots = len(vehicles) * len(methods)
     width = 0.8 / slots
-    palette = ["#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f"]
+    handles = []
     for i, vehicle in enumerate(vehicles):
+        colour = BATCH_PALETTE[i % len(BATCH_PALETTE)]
+        name = "\n".join(textwrap.wrap(plain_text(vehicle), BATCH_NAME_CHARACTERS))
+        handles.append(Patch(color=colour, label=name))
         for j, method in enumerate(methods):
             values, invalid = [], []
             for cycle in cycles:
@@ -499,26 +513,22 @@ def batch_figure(documents: list[dict]) -> bytes:
                 values.append(np.nan if value is None else value)
                 invalid.append(bool(match) and not match[0]["validity"][method]["valid"])
             slot = i * len(methods) + j
-            bars = ax.bar(
-                x + (slot - (slots - 1) / 2) * width,
-                values,
-                width,
-                color=palette[i % len(palette)],
-                alpha=1.0 if method == "forward" else 0.55,
-                label=plain_text(f"{vehicle} ({method})"),
-            )
+            bars = ax.bar(x + (slot - (slots - 1) / 2) * width, values, width, color=colour,
+                          alpha=1.0 if method == "forward" else 0.55)  # fmt: skip
             for bar, bad in zip(bars, invalid, strict=True):
                 if bad:
                     bar.set_hatch("xx")
                     bar.set_edgecolor("#333333")
+    if len(methods) > 1:
+        handles.append(Patch(color="#777777", alpha=0.55, label="light: backward, dark: forward"))
     if any(not d["validity"][m]["valid"] for d in documents for m in d["methods"]):
-        ax.bar([np.nan], [np.nan], color="white", edgecolor="#333333", hatch="xx", label="not a valid result")
+        handles.append(Patch(facecolor="white", edgecolor="#333333", hatch="xx", label="not a valid result"))
     ax.set_xticks(x, cycles)
     ax.set_xlabel("cycle")
     ax.set_ylabel("consumption [kWh/100 km]")
-    fig.subplots_adjust(right=0.66)  # vehicle names are long: a wider margin for the legend
-    ax.legend(**{**LEGEND, "fontsize": 7})
-    return _png(fig)
+    fig.subplots_adjust(right=0.7)  # vehicle names are long: a wider margin for the legend
+    ax.legend(handles=handles, **{**LEGEND, "fontsize": 7})
+    return fig
 
 
 def measured_error_figure(rows: list[dict]) -> bytes:
