@@ -1,13 +1,27 @@
 """evsim: energy use of a battery-electric vehicle over a drive cycle, backward and forward.
 
-The Python API (``load_spec``, ``load_cycle``, ``load_drive``, ``simulate``, ``fit``, ``sweep``,
-``read_sweep``, ``Result``) lives in :mod:`evcli.api`; its names are importable from here, and
-are loaded on first use so that ``import evcli`` (and the command line's start-up) stays cheap.
+The Python API (``load_spec``, ``load_cycle``, ``load_drive``, ``import_track``, ``simulate``,
+``label``, ``range_test``, ``fit``, ``sweep``, ``read_sweep``, ``Result``) lives in
+:mod:`evcli.api`; its names are importable from here, and are loaded on first use so that
+``import evcli`` (and the command line's start-up) stays cheap.
 """
 
 __version__ = "0.1.0"
 
-_API = ("Result", "config_path", "fit", "load_cycle", "load_drive", "load_spec", "read_sweep", "simulate", "sweep")
+_API = (
+    "Result",
+    "config_path",
+    "fit",
+    "import_track",
+    "label",
+    "load_cycle",
+    "load_drive",
+    "load_spec",
+    "range_test",
+    "read_sweep",
+    "simulate",
+    "sweep",
+)
 __all__ = ["EvsimError", *_API, "__version__"]
 
 

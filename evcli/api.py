@@ -27,7 +27,20 @@ from evcli.inputs.spec import VehicleSpec
 from evcli.inputs.spec import load_spec as _load_spec_file
 from evcli.studies.run import RunOutcome, run_vehicles
 
-__all__ = ["Result", "config_path", "fit", "load_cycle", "load_drive", "load_spec", "read_sweep", "simulate", "sweep"]
+__all__ = [
+    "Result",
+    "config_path",
+    "fit",
+    "import_track",
+    "label",
+    "load_cycle",
+    "load_drive",
+    "load_spec",
+    "range_test",
+    "read_sweep",
+    "simulate",
+    "sweep",
+]
 
 
 def load_spec(name_or_path: str | Path) -> VehicleSpec:
@@ -140,6 +153,82 @@ class Result:
         import pandas as pd
 
         return pd.DataFrame(self.trace(method)).set_index("time_s")
+
+    def plot(self, name: str):
+        """One of the run's figures, as ``evsim run`` draws it, a matplotlib Figure (``speed``,
+        ``pedals``, ``soc``, ``voltage``, ``current``, ``speed_power``, ``energy``,
+        ``motor_map``; ``temperatures`` with a temperature model, ``measured_energy`` and
+        ``measured_power`` over a measured drive). In a notebook it shows itself."""
+        from evcli.outputs.figures import run_figure_objects
+
+        figures = run_figure_objects(self.outcome)
+        file = name if name.endswith(".png") else f"{name}.png"
+        if file not in figures:
+            names = ", ".join(n.removesuffix(".png") for n in figures)
+            raise OutputError(f"plot {name!r}: not a figure of this run (its figures: {names})")
+        return figures[file]
+
+    def figures(self, folder: str | Path) -> list[Path]:
+        """Every figure of the run written as PNG into ``folder`` (made if need be; a file of the
+        same name replaced), the PNGs ``evsim run`` writes, byte for byte; returns their paths."""
+        from evcli.outputs.figures import run_figures
+
+        target = Path(folder)
+        try:
+            target.mkdir(parents=True, exist_ok=True)
+            paths = []
+            for name, png in run_figures(self.outcome).items():
+                (target / name).write_bytes(png)
+                paths.append(target / name)
+        except OSError as exc:
+            raise OutputError(f"{target}: cannot write the figures ({exc.strerror or exc})") from None
+        return paths
+
+
+def label(spec: VehicleSpec | str | Path, method: str = "both", executor: str = DEFAULT_EXECUTOR) -> dict:
+    """The label's figures as ``evsim label`` writes them into label.json's ``methods``: method
+    -> section (``city``, ``highway``, ``combined``, ``wltp``) -> figure (Wh/mi, kWh/100 km,
+    MPGe, range, from the battery and from the wall, unadjusted and adjusted) -> value, with
+    ``valid`` in each section."""
+    from evcli.outputs.label_report import label_document
+    from evcli.studies.label import label_of
+
+    vehicle = _spec(spec)
+    return label_document(label_of(vehicle, vehicle.name, _methods(method), executor))["methods"]
+
+
+def range_test(
+    spec: VehicleSpec | str | Path,
+    cycle: DriveCycle | str | Sequence[DriveCycle | str] = "udds",
+    method: str = "both",
+    full: bool = False,
+    executor: str = DEFAULT_EXECUTOR,
+) -> dict:
+    """The range test of ``evsim range``: ``cycle`` (or a sequence of cycles, repeated as one)
+    driven again and again until the vehicle can go no further, from the initial SOC (or
+    ``full``: the top of the window); range.json's ``methods``: method -> range [km, mi], the
+    repetitions, the energy used, why the drive ended, each repetition's figures."""
+    from evcli.outputs.range_report import range_document
+    from evcli.studies.range import fully_charged
+    from evcli.studies.range import range_test as drive_to_empty
+
+    vehicle = _spec(spec)
+    many = not isinstance(cycle, DriveCycle | str)
+    cycles = [_cycle(c) for c in (_sequence("cycle", cycle, "a cycle or a list of cycles") if many else [cycle])]
+    outcome = drive_to_empty(fully_charged(vehicle) if full else vehicle, vehicle.name, cycles, _methods(method),
+                             executor)  # fmt: skip
+    return range_document(outcome)["methods"]
+
+
+def import_track(path: str | Path, smooth_m: float | None = None, smooth_s: float | None = None) -> DriveCycle:
+    """A GPS track (GPX, a CSV of positions) or a vehicle log as the cycle ``evsim cycles import``
+    writes for it, number for number (speed, heights; a log's auxiliary loads and measured
+    channels); ``smooth_m`` and ``smooth_s`` as the command's ``--smooth-m`` and ``--smooth-s``
+    (default: theirs). What the import noticed is in ``cycle.notes``."""
+    from evcli.inputs import drive_logs, tracks
+
+    return drive_logs.drive_cycle_of(Path(path), tracks.SMOOTH_M if smooth_m is None else smooth_m,
+                                     0.0 if smooth_s is None else smooth_s)  # fmt: skip
 
 
 def load_drive(path: str | Path) -> DriveCycle:

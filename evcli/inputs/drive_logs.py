@@ -473,17 +473,17 @@ def import_log(path: Path, name: str, choices: list[ColumnChoice] = (), discharg
     return tracks.track_to_cycle(tracks.read_track(path), name, smooth_m, smooth_s)
 
 
-def drive_cycle_of(path: Path) -> DriveCycle:
-    """The cycle ``evsim cycles import LOG`` writes for a logged drive, with its defaults, as
-    ``--cycle`` reads it back (through the CSV text, so that number for number it is the same
-    cycle whether it is run from the file or straight from the log); a cycle imported already
-    is read as it is."""
+def drive_cycle_of(path: Path, smooth_m: float = tracks.SMOOTH_M, smooth_s: float = 0.0) -> DriveCycle:
+    """The cycle ``evsim cycles import LOG`` writes for a logged drive or a GPS track, with its
+    defaults (or these smoothing windows, its ``--smooth-m`` and ``--smooth-s``), as ``--cycle``
+    reads it back (through the CSV text, so that number for number it is the same cycle whether
+    it is run from the file or straight from the log); a cycle imported already is read as it is."""
     kind = drive_file_kind(path)
     if kind == "cycle":
         return load_cycle_csv(path)
     name = log_stem(path)
     target = Path(f"{name}-cycle.csv")
-    imported = drive_to_cycle(read_drive_log(path), name) if kind == "log" else import_log(path, name)
+    imported = import_log(path, name, smooth_m=smooth_m, smooth_s=smooth_s)
     return parse_cycle_text(target, tracks.cycle_csv(imported, path.name, target), name)
 
 
