@@ -45,16 +45,20 @@ def _workspace(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
 
 
-def run_examples(text: str, source: str) -> tuple[list[str], list[str], int]:
+def run_examples(text: str, source: str, shell: str = "") -> tuple[list[str], list[str], int]:
     """Run every example of a markdown page in the current folder: (commands run, commands marked
-    not run, Python blocks run). An example that fails raises AssertionError naming it."""
+    not run, Python blocks run). The README's examples are its plain blocks (``shell`` "") and
+    its Python block; a docs page's are its ``sh`` blocks (its plain blocks are printed output and
+    synopses). An example that fails raises AssertionError naming it."""
     ran, marked, python_blocks = [], [], 0
     for language, body in fenced_blocks(text):
-        if language == "python":
+        if language == "python" and shell == "":
             exec(compile(body, f"{source} (Python)", "exec"), {})  # the page's own example
             python_blocks += 1
             continue
-        assert language == "", f"{source}: a block in {language!r}: the test runs shell and Python blocks"
+        if shell != "" and language != shell:
+            continue
+        assert language == shell, f"{source}: a block in {language!r}: the test runs shell and Python blocks"
         for line in shell_lines(body):
             command, _, comment = line.partition("  #")
             command = command.strip()
@@ -81,6 +85,20 @@ def test_every_readme_example_runs(tmp_path, monkeypatch):
         1 for _, body in fenced_blocks((REPO / "README.md").read_text()) for line in shell_lines(body)
         if line.startswith("evsim ") and NOT_RUN not in line
     )  # fmt: skip
+
+
+def test_every_docs_example_runs(tmp_path, monkeypatch):
+    """Every sh block of docs/*.md, page by page, each in a fresh folder."""
+    counts = {}
+    for page in sorted((REPO / "docs").glob("*.md")):
+        folder = tmp_path / page.stem
+        folder.mkdir()
+        _workspace(folder, monkeypatch)
+        ran, marked, _ = run_examples(page.read_text(), f"docs/{page.name}", shell="sh")
+        if ran or marked:
+            counts[page.name] = (len(ran), len(marked))
+    print(f"docs: {counts}")
+    assert counts == {"cluster.md": (0, 4), "measured-drives.md": (3, 0), "routes.md": (2, 1)}
 
 
 def test_the_check_fails_on_an_example_that_does_not_run(tmp_path, monkeypatch):
