@@ -5,26 +5,13 @@ from __future__ import annotations
 
 import doctest
 import json
-import re
 
 import numpy as np
 import pytest
 
 import evcli
 from evcli import api
-from tests.conftest import REPO, focus_sweep, invoke
-
-
-def test_the_readme_python_example_runs():
-    text = (REPO / "README.md").read_text()
-    section = text[text.index("## From Python") :]
-    code = re.search(r"```python\n(.*?)```", section, re.S).group(1)
-    namespace: dict = {}
-    exec(compile(code, "README.md", "exec"), namespace)
-    assert namespace["result"].valid
-    assert list(namespace["table"].index) == ["backward", "forward"]
-    assert namespace["trace"].index.name == "time_s" and "speed_mps" in namespace["trace"].columns
-    assert len(namespace["both"]) == 2
+from tests.conftest import focus_sweep, invoke
 
 
 def test_the_module_docstring_example():

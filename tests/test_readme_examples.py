@@ -45,16 +45,17 @@ def _workspace(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
 
 
-def run_examples(text: str, source: str, shell: str = "") -> tuple[list[str], list[str], int]:
+def run_examples(text: str, source: str, shell: str = "") -> tuple[list[str], list[str], list[dict]]:
     """Run every example of a markdown page in the current folder: (commands run, commands marked
-    not run, Python blocks run). The README's examples are its plain blocks (``shell`` "") and
+    not run, the namespace each Python block left). The README's examples are its plain blocks (``shell`` "") and
     its Python block; a docs page's are its ``sh`` blocks (its plain blocks are printed output and
     synopses). An example that fails raises AssertionError naming it."""
-    ran, marked, python_blocks = [], [], 0
+    ran, marked, python_blocks = [], [], []
     for language, body in fenced_blocks(text):
         if language == "python" and shell == "":
-            exec(compile(body, f"{source} (Python)", "exec"), {})  # the page's own example
-            python_blocks += 1
+            namespace: dict = {}
+            exec(compile(body, f"{source} (Python)", "exec"), namespace)  # the page's own example
+            python_blocks.append(namespace)
             continue
         if shell != "" and language != shell:
             continue
@@ -77,8 +78,13 @@ def run_examples(text: str, source: str, shell: str = "") -> tuple[list[str], li
 def test_every_readme_example_runs(tmp_path, monkeypatch):
     _workspace(tmp_path, monkeypatch)
     ran, marked, python_blocks = run_examples((REPO / "README.md").read_text(), "README.md")
-    print(f"README: {len(ran)} commands and {python_blocks} Python block run, {len(marked)} marked not run")
-    assert python_blocks == 1 and marked == [
+    print(f"README: {len(ran)} commands and {len(python_blocks)} Python block run, {len(marked)} marked not run")
+    (namespace,) = python_blocks  # what the Python example shows is what it says
+    assert namespace["result"].valid and list(namespace["table"].index) == ["backward", "forward"]
+    assert namespace["trace"].index.name == "time_s" and "speed_mps" in namespace["trace"].columns
+    assert len(namespace["both"]) == 2 and namespace["empty"]["backward"]["range_km"] > 0.0
+    assert sorted(p.name for p in (tmp_path / "outputs" / "heavy-udds-figures").glob("*.png"))[0] == "current.png"
+    assert marked == [
         "evsim sweep focus --cycle udds --vary body.mass_kg=1400:2000:1000 --executor dask --scheduler tcp://host:8786"
     ]
     assert len(ran) == sum(
@@ -111,4 +117,4 @@ def test_the_check_fails_on_an_example_that_does_not_run(tmp_path, monkeypatch):
     with pytest.raises(AssertionError, match="a line the test cannot run: 'make all'"):
         run_examples("```\nmake all\n```\n", "page.md")
     marked = "```\nevsim sweep x --executor dask  # (not run by the tests: needs a scheduler)\n```\n"
-    assert run_examples(marked, "page.md") == ([], ["evsim sweep x --executor dask"], 0)
+    assert run_examples(marked, "page.md") == ([], ["evsim sweep x --executor dask"], [])
