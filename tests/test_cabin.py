@@ -67,3 +67,26 @@ def test_a_run_with_temperatures_draws_them(focus, tmp_path):
     assert invoke("run", config, "--cycle", "ece15", "--out", tmp_path / "out", "--plots").exit_code == 0
     assert sorted(p.name for p in (tmp_path / "out").glob("*.png")) == sorted([*RUN_FIGURES, *THERMAL_FIGURES])
     assert f"![{THERMAL_FIGURES['temperatures.png']}](temperatures.png)" in (tmp_path / "out" / "report.md").read_text()
+
+
+def test_a_heat_pumps_cop_follows_the_outside_air(focus):
+    """A heating COP of 2.5 at 0 C rising 0.05 a kelvin is 2.0 at -10 C: that cabin at -10 C gives,
+    number for number, what a constant COP of 2.0 gives (the pack, the cabin, the energy), in both
+    methods; at -40 C the line would give 0.5, and the heating draws at COP 1 (its floor)."""
+    from evcli.engine.assembly import assemble
+    from evcli.physics import cabin
+    from tests.conftest import hilly_cycle
+
+    pump = {**LUMPED_CABIN, "heating_cop": 2.5, "heating_cop_per_k": 0.05}
+    cold = {"ambient_c": -10.0, "cabin_start_c": -10.0}
+    by_line = variant(focus, cabin=pump, conditions=cold)
+    constant = variant(focus, cabin={**LUMPED_CABIN, "heating_cop": 2.0}, conditions=cold)
+    for method in ("backward", "forward"):
+        line, _ = run_one(by_line, hilly_cycle(), method, keep_traces=False)
+        flat, _ = run_one(constant, hilly_cycle(), method, keep_traces=False)
+        for key in ("hvac_energy_kwh", "cabin_end_c", "net_battery_energy_kwh"):
+            assert line[key] == pytest.approx(flat[key], rel=1e-12), (method, key)
+    record = assemble([variant(focus, cabin=pump, conditions={"ambient_c": -40.0})])[0].cabin
+    assert cabin.heating_cop(record, np.array([233.15]))[0] == 1.0
+    thermal_w, drawn_w = cabin.hvac_w(record, np.array([253.15]), np.nan)  # 20 C below its 21 C set-point
+    assert drawn_w[0] == pytest.approx(thermal_w[0] / 1.0, rel=1e-12) and thermal_w[0] > 0.0

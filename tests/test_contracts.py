@@ -126,7 +126,7 @@ def test_battery_chain_closes_and_respects_eq15(section, kind):
     for soc_frac, speed_mps in itertools.product((0.25, 0.6, 0.9), (3.0, 15.0, 35.0)):
         vehicle = _vehicle_of(section, kind)
         pack_k = pack_state0(vehicle.battery_thermal).temperature_k
-        v = vehicle_at_step(vehicle, soc_frac, pack_k, 293.15, 0.0)  # the battery as it is at that SOC
+        v = vehicle_at_step(vehicle, soc_frac, pack_k, 293.15, 0.0, np.nan)  # the battery as it is at that SOC
         b = v.battery
         limits_nm = powertrain.torque_limits_nm(v, speed_mps, speed_mps, b.max_charge_power_w)
         split = powertrain.split_wheel_force(v, request_n, *limits_nm)

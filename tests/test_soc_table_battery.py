@@ -75,7 +75,7 @@ def test_the_voltage_sags_toward_empty(focus):
     request_n = np.full(5, 3000.0)
     voltages = []
     for soc_frac in (0.9, 0.6, 0.3, 0.15, 0.05):
-        v = vehicle_at_step(vehicle, soc_frac, pack_state0(vehicle.battery_thermal).temperature_k, 293.15, 0.0)
+        v = vehicle_at_step(vehicle, soc_frac, pack_state0(vehicle.battery_thermal).temperature_k, 293.15, 0.0, np.nan)
         split = powertrain.split_wheel_force(v, request_n, *powertrain.torque_limits_nm(v, 20.0, 20.0, 1e9))
         voltages.append(powertrain.powertrain_flows(v, split, 20.0).battery_voltage_v[0])
     assert np.all(np.diff(voltages) < 0.0)

@@ -321,6 +321,7 @@ def _lumped_cabin(c: Columns) -> LumpedCabin:
         setpoint_k=_col(c, "cabin.setpoint_c") + units.ZERO_CELSIUS_K,
         gain_w_per_k=_col(c, "cabin.gain_w_per_k"),
         heating_cop=_col(c, "cabin.heating_cop"),
+        heating_cop_per_k=_col(c, "cabin.heating_cop_per_k"),
         cooling_cop=_col(c, "cabin.cooling_cop"),
         max_power_w=_col(c, "cabin.max_power_w"),
     )

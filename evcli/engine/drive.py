@@ -60,7 +60,7 @@ def drive(forward, vehicle, driver, table, start, course_m, course_grade_frac, o
         live = state.driving
         # the battery at the step's start
         now = vehicle_at_step(vehicle, state.soc_frac, state.battery_thermal.temperature_k, state.cabin.temperature_k,
-                              schedule.aux_power_w)  # fmt: skip
+                              schedule.aux_power_w, schedule.ambient_k)  # fmt: skip
         if forward:
             grade_frac = grade_along_course(state.distance_m, course_m, course_grade_frac) if has_grade else 0.0
             feedforward = feedforward_pedal_frac(now, driver, schedule) if any_feedforward else 0.0

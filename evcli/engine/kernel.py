@@ -101,7 +101,7 @@ def kernel_for(forward: bool, keep: bool, feedforward: bool, grade: bool):
                         state = take(states, j, state0)
                         plain = take(vehicles, block + j, a_vehicle)
                         extra_w = schedule.aux_power_w + thermal_draw_w(
-                            plain, state.battery_thermal.temperature_k, state.cabin.temperature_k
+                            plain, state.battery_thermal.temperature_k, state.cabin.temperature_k, schedule.ambient_k
                         )
                         one = vehicle_with(plain, take(batteries, j, battery0), extra_w)
                         driver = take(drivers, block + j, a_driver)
@@ -117,7 +117,7 @@ def kernel_for(forward: bool, keep: bool, feedforward: bool, grade: bool):
                         state = take(states, j, state0)
                         plain = take(vehicles, block + j, a_vehicle)
                         extra_w = schedule.aux_power_w + thermal_draw_w(
-                            plain, state.battery_thermal.temperature_k, state.cabin.temperature_k
+                            plain, state.battery_thermal.temperature_k, state.cabin.temperature_k, schedule.ambient_k
                         )
                         one = vehicle_with(plain, take(batteries, j, battery0), extra_w)
                         after, row = backward_step(one, state, schedule, time_step_s)

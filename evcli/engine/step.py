@@ -45,22 +45,23 @@ def battery_now(vehicle, soc_frac, temperature_k):
 
 
 @jitable
-def thermal_draw_w(vehicle, battery_temperature_k, cabin_temperature_k):
+def thermal_draw_w(vehicle, battery_temperature_k, cabin_temperature_k, step_ambient_k):
     """The cabin's heating or cooling (``physics.cabin``) and the pack's heater or chiller
-    (``physics.battery_thermal``) at the temperatures a step starts from, drawn with the
-    auxiliaries over the step  [W, >= 0]."""
-    hvac_w = cabin.hvac_w(vehicle.cabin, cabin_temperature_k)[1]
+    (``physics.battery_thermal``) at the temperatures a step starts from, in the step's outside
+    air (the cycle's, or NaN: the conditions'), drawn with the auxiliaries over the step
+    [W, >= 0]."""
+    hvac_w = cabin.hvac_w(vehicle.cabin, cabin_temperature_k, step_ambient_k)[1]
     return hvac_w + battery_thermal.management_w(vehicle.battery_thermal, battery_temperature_k)[1]
 
 
 @jitable
-def vehicle_at_step(vehicle, soc_frac, battery_temperature_k, cabin_temperature_k, cycle_aux_w):
+def vehicle_at_step(vehicle, soc_frac, battery_temperature_k, cabin_temperature_k, cycle_aux_w, step_ambient_k):
     """The vehicle as it is at a step: its battery at a SOC and a temperature (:func:`battery_now`)
     and its auxiliaries drawing the cycle's own load ``cycle_aux_w`` and the thermal kinds' draw
     (:func:`thermal_draw_w`) besides the config's. The executors take it once a step, at the
     state the step starts from, and every phase of the step (the feed-forward and the totals too)
     reads it (eqs. 15-16)."""
-    extra_w = cycle_aux_w + thermal_draw_w(vehicle, battery_temperature_k, cabin_temperature_k)
+    extra_w = cycle_aux_w + thermal_draw_w(vehicle, battery_temperature_k, cabin_temperature_k, step_ambient_k)
     return vehicle_with(vehicle, battery_now(vehicle, soc_frac, battery_temperature_k), extra_w)
 
 
@@ -169,7 +170,7 @@ def settle_battery(vehicle, state, flows, schedule, time_step_s):
 def settle_cabin(vehicle, state, schedule, time_step_s):
     """Cabin: (the cabin kind's state after a step, the HVAC's electrical draw over it [W]), the
     HVAC's power held at what the controller asked at the step's start (``physics.cabin``)."""
-    thermal_w, electrical_w = cabin.hvac_w(vehicle.cabin, state.cabin.temperature_k)
+    thermal_w, electrical_w = cabin.hvac_w(vehicle.cabin, state.cabin.temperature_k, schedule.ambient_k)
     after = cabin.state_after(vehicle.cabin, state.cabin, thermal_w, time_step_s, schedule.ambient_k)
     return after, electrical_w
 

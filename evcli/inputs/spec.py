@@ -966,7 +966,13 @@ class LumpedCabinSpec(SpecModel):
     solar_gain_w: NonNegative = Field(default=0.0, le=5000, description="Heat the sun puts into the cabin")
     setpoint_c: Number = Field(ge=10, le=35, description="Temperature the controller holds the cabin toward")
     gain_w_per_k: Positive = Field(le=1e5, description="Heat the controller asks per kelvin below the set-point")
-    heating_cop: Positive = Field(le=6, description="Heat delivered per watt drawn when heating (1: resistive)")
+    heating_cop: Positive = Field(
+        le=6, description="Heat delivered per watt drawn when heating, with 0 C outside (1: resistive)"
+    )
+    heating_cop_per_k: NonNegative = Field(
+        default=0.0, le=0.5, description="The heating COP's rise per kelvin of outside air (a heat pump's, fitted by a "
+        "line: lower in the cold; never below 1); 0: the same COP in any weather",
+    )  # fmt: skip
     cooling_cop: Positive = Field(le=8, description="Heat removed per watt drawn when cooling")
     max_power_w: Positive = Field(le=15_000, description="Largest electrical power the heating or cooling draws")
 
@@ -974,7 +980,8 @@ class LumpedCabinSpec(SpecModel):
         return (
             f"lumped: {self.heat_capacity_j_per_k / 1000:g} kJ/K, UA {self.heat_loss_w_per_k:g} W/K, set-point "
             f"{self.setpoint_c:g} C (proportional, {self.gain_w_per_k:g} W/K, up to {self.max_power_w:g} W), from "
-            f"{conditions.cabin_start_c:g} C in {conditions.ambient_c:g} C air"
+            f"{conditions.cabin_start_c:g} C in {conditions.ambient_c:g} C air; heating COP {self.heating_cop:g}"
+            + (f" at 0 C, {self.heating_cop_per_k:+g} a kelvin (at least 1)" if self.heating_cop_per_k else "")
         )
 
 

@@ -141,6 +141,7 @@ class LumpedCabin(NamedTuple):  # cabin kind "lumped": one heat capacity, held t
     solar_gain_w: float
     setpoint_k: float
     gain_w_per_k: float  # the controller's: heat asked per kelvin below the set-point
-    heating_cop: float
+    heating_cop: float  # at 0 C outside
+    heating_cop_per_k: float  # its rise per kelvin of outside air (0: the same in any weather)
     cooling_cop: float
     max_power_w: float  # the heating's and cooling's electrical rating
