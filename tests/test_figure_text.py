@@ -13,7 +13,7 @@ from evcli.inputs.drive_logs import drive_cycle_of
 from evcli.inputs.spec import load_spec
 from evcli.outputs import figures
 from evcli.studies.run import run_vehicle
-from tests.conftest import FOCUS_YAML, REPO, branch_cycle, focus_as_loss_map, variant
+from tests.conftest import FOCUS_YAML, KIND_EXAMPLES, REPO, branch_cycle, focus_as_loss_map, hilly_cycle, variant
 
 
 @pytest.fixture(scope="module")
@@ -33,6 +33,10 @@ def _cases():
     )
     winter = load_spec(REPO / "configs" / "i3_2014_winter.yaml")
     yield "winter i3", run_vehicle(winter, "i3_2014_winter.yaml", resolve_cycle("ece15"))
+    yield (
+        "a pack with a heater",
+        run_vehicle(KIND_EXAMPLES["battery_thermal", "lumped"](), "pack", resolve_cycle("ece15")),
+    )
 
 
 def test_no_text_of_any_figure_reaches_beyond_its_edges():
@@ -117,3 +121,18 @@ def test_a_two_parameter_sweep_is_coloured_by_its_other_parameter():
     assert second.axes[-1].get_ylabel() == figures.axis_label("body.mass_kg")
     colours = first.axes[0].collections[0].get_array()
     assert list(colours) == [18.0, 23.0, 18.0, 23.0]
+
+
+def test_the_temperatures_show_the_cycles_outside_air_and_the_packs_heater():
+    """A cycle that warms from -10 to +10 C: the outside-air line is the cycle's own column; the
+    example pack's 1.5 kW heater is drawn below, beside nothing of the cabin (it has none)."""
+    from dataclasses import replace
+
+    base = hilly_cycle()
+    warming = replace(base, ambient_c=np.linspace(-10.0, 10.0, base.time_s.size))
+    outcome = run_vehicle(KIND_EXAMPLES["battery_thermal", "lumped"](), "pack", warming)
+    top, below = figures.run_figure_objects(outcome)["temperatures.png"].axes[:2]
+    outside = [line for line in top.get_lines() if line.get_label() == "outside air (the cycle's)"]
+    assert len(outside) == 1 and np.array_equal(outside[0].get_ydata(), warming.ambient_c)
+    assert {line.get_label() for line in below.get_lines()} == {"pack, forward", "pack, backward"}
+    assert max(line.get_ydata().max() for line in below.get_lines()) == pytest.approx(1.5, rel=1e-12)

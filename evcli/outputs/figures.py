@@ -55,8 +55,8 @@ MEASURED_FIGURES = {  # a run over a measured drive draws these too
     "measured_power.png": "Battery terminal power, measured and simulated (each second's mean)",
 }
 THERMAL_FIGURES = {  # a run whose pack or cabin has a temperature model draws this too
-    "temperatures.png": "Temperatures of the pack and the cabin against the outside air, and the cabin's heating "
-    "and cooling",
+    "temperatures.png": "Temperatures of the pack and the cabin against the outside air, and what the cabin's "
+    "heating and cooling and the pack's heater and chiller draw",
 }
 FIGURE_CAPTIONS = {**RUN_FIGURES, **MEASURED_FIGURES, **THERMAL_FIGURES}
 MEASURED_COLOR = "#2ca02c"
@@ -175,7 +175,7 @@ def run_figure_objects(outcome) -> dict:
         }
     thermal = {}
     if outcome.spec.battery_thermal.HAS_TEMPERATURE or outcome.spec.cabin.HAS_TEMPERATURE:
-        thermal["temperatures.png"] = _temperatures(outcome.spec, traces, label)
+        thermal["temperatures.png"] = _temperatures(outcome.spec, traces, outcome.cycle, label)
     return {
         "speed.png": _speed(traces[method], method, band, label),
         "pedals.png": _pedals(traces, label),
@@ -190,11 +190,14 @@ def run_figure_objects(outcome) -> dict:
     }
 
 
-def _temperatures(spec, traces, label: str) -> Figure:
-    """The pack's and the cabin's temperature (those that have a model) and the outside air's
-    against time; below, the cabin's heating and cooling drawn from the battery."""
+def _temperatures(spec, traces, cycle, label: str) -> Figure:
+    """The pack's and the cabin's temperature (those that have a model) and the outside air's (the
+    cycle's own, where it gives one) against time; below, what the cabin's heating and cooling
+    and the pack's heater and chiller draw from the battery (those that draw)."""
     cabin = spec.cabin.HAS_TEMPERATURE
-    fig, axes = _figure(f"Temperatures: {label}", rows=2 if cabin else 1, height_in=6.0 if cabin else None)
+    managed = any(np.any(trace["battery_management_power_w"] != 0.0) for trace in traces.values())
+    powers = cabin or managed
+    fig, axes = _figure(f"Temperatures: {label}", rows=2 if powers else 1, height_in=6.0 if powers else None)
     ax = axes[0]
     parts = [
         ("battery_temperature_c", "pack", spec.battery_thermal.HAS_TEMPERATURE),
@@ -212,14 +215,22 @@ def _temperatures(spec, traces, label: str) -> Figure:
                     label=f"{name}, {method}",
                     alpha=1.0 if name == "pack" else 0.6,
                 )
-    ax.axhline(spec.conditions.ambient_c, color=COLORS["target"], linewidth=0.8, linestyle=":", label="outside air")
+    if cycle.ambient_c is not None:
+        t, y = _thin(cycle.time_s, cycle.ambient_c)
+        ax.plot(t, y, color=COLORS["target"], linewidth=0.8, linestyle=":", label="outside air (the cycle's)")
+    else:
+        ax.axhline(spec.conditions.ambient_c, color=COLORS["target"], linewidth=0.8, linestyle=":", label="outside air")
     ax.set_ylabel("temperature [C]")
     ax.legend(**LEGEND)
-    if cabin:
+    if powers:
+        drawn = [("hvac_power_w", "cabin", cabin), ("battery_management_power_w", "pack", managed)]
         for method, trace in traces.items():
-            t, y = _thin(trace["time_s"], trace["hvac_power_w"] / 1000.0)
-            axes[1].plot(t, y, color=COLORS[method], **STYLES[method], label=method)
-        axes[1].set_ylabel("heating and cooling [kW]")
+            for column, name, shown in drawn:
+                if shown:
+                    t, y = _thin(trace["time_s"], trace[column] / 1000.0)
+                    axes[1].plot(t, y, color=COLORS[method], **STYLES[method], label=f"{name}, {method}",
+                                 alpha=1.0 if column == "hvac_power_w" else 0.6)  # fmt: skip
+        axes[1].set_ylabel("cabin HVAC, pack heater/chiller [kW]")
         axes[1].legend(**LEGEND)
     axes[-1].set_xlabel("time [s]")
     return fig
