@@ -11,7 +11,8 @@ the spread over 400 resamplings of them as the uncertainty.
 
 Check, on the other six (TripB17-B22): (a) the same balance's heater energy; (b) the closed loop,
 configs/i3_2014_winter.yaml (the i3 with this cabin) over each drive imported without its heater
-channel, from the drive's own start cabin and pack temperatures in its mean ambient: the heater energy its
+channel, from the drive's own start cabin and pack temperatures, in its logged outside air step by
+step (the import's ambient_c; the conditions' ambient, its mean, where the log has none): the heater energy its
 proportional controller draws, and the terminal energy, against the measured.
 """
 

@@ -278,3 +278,23 @@ def test_the_python_api_loads_a_drive_and_shows_the_measurement(tmp_path):
     )
     plain = evcli.simulate("focus", "ece15", method="backward")
     assert plain.measured is None and not any(key.startswith("measured_") for key in plain.summary("backward"))
+
+
+def test_a_logs_measured_ambient_is_the_cycles_own_outside_air(tmp_path, focus):
+    """The log's ambient (-2.5 C throughout) becomes the imported cycle's ambient_c, the column the
+    thermal kinds take (written to the CSV and read back the same), beside its measured_ambient_c;
+    so a lumped pack over the drive gets the temperatures the conditions' -2.5 C give it."""
+    from dataclasses import replace
+
+    import evcli
+    from tests.conftest import LUMPED_PACK, run_one, variant
+
+    log_path = tmp_path / "TripX02.csv"
+    tum_log(log_path)
+    cycle = evcli.load_drive(log_path)
+    assert np.all(cycle.ambient_c == -2.5) and np.all(cycle.measured["measured_ambient_c"] == -2.5)
+    pack = variant(focus, battery_thermal=LUMPED_PACK, conditions={"ambient_c": 20.0, "battery_start_c": -2.5})
+    cold = variant(pack, conditions={"ambient_c": -2.5, "battery_start_c": -2.5})
+    by_log, _ = run_one(pack, cycle, "backward", keep_traces=False)
+    by_conditions, _ = run_one(cold, replace(cycle, ambient_c=None), "backward", keep_traces=False)
+    assert by_log["battery_end_c"] == pytest.approx(by_conditions["battery_end_c"], rel=1e-12)

@@ -45,7 +45,14 @@ import numpy as np
 from evcli import units
 from evcli.errors import CycleError
 from evcli.inputs import tracks
-from evcli.inputs.cycles import MAX_AUX_POWER_W, MEASURED_COLUMNS, DriveCycle, load_cycle_csv, parse_cycle_text
+from evcli.inputs.cycles import (
+    COLUMN_RANGES,
+    MAX_AUX_POWER_W,
+    MEASURED_COLUMNS,
+    DriveCycle,
+    load_cycle_csv,
+    parse_cycle_text,
+)
 from evcli.inputs.resources import read_input
 
 MAX_LOG_BYTES = 512_000_000  # a day of 10 Hz logging of 50 channels is about 300 MB uncompressed
@@ -433,8 +440,22 @@ def drive_to_cycle(log: DriveLog, name: str, smooth_m: float = tracks.SMOOTH_M, 
     if energy_j is not None:
         measured["measured_energy_j"] = np.interp(cycle.time_s, log.time_s, energy_j)
     assert set(measured) <= set(MEASURED_COLUMNS)
-    cycle = replace(cycle, aux_power_w=aux_w, measured=measured or None, notes=tuple(notes))
+    ambient_c = _outside_air_c(log.source, measured.get("measured_ambient_c"), notes)
+    cycle = replace(cycle, aux_power_w=aux_w, ambient_c=ambient_c, measured=measured or None, notes=tuple(notes))
     return ImportedDrive(replace(imported, cycle=cycle, notes=tuple(notes)), log, aux_from, left_out)
+
+
+def _outside_air_c(source: str, measured_c: np.ndarray | None, notes: list[str]) -> np.ndarray | None:
+    """The log's measured ambient as the cycle's own outside air (``ambient_c``, which the
+    thermal kinds take), within the range the column accepts (a sample beyond it clipped, and
+    said); None for a log without one."""
+    if measured_c is None:
+        return None
+    low_c, high_c = COLUMN_RANGES["ambient_c"]
+    outside = int(((measured_c < low_c) | (measured_c > high_c)).sum())
+    if outside:
+        notes.append(f"{source}: {outside} sample(s) of the ambient beyond {low_c:g} to {high_c:g} C held at the bound")
+    return np.clip(measured_c, low_c, high_c)
 
 
 def _reads_more_than_battery(log: DriveLog, channel: str, notes: list[str]) -> bool:
