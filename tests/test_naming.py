@@ -10,7 +10,7 @@ from evcli.inputs.spec import KINDS, VehicleSpec
 
 UNIT_SUFFIX = re.compile(
     r"_(kg|m|m2|s|kmh|rpm|ah|mps|mps2|n|nm|w|kw|kwh|v|a|ohm|pct|frac|rad_s|kg_m2|kg_m3|w_per_nm2|w_per_rad_s|"
-    r"w_per_rad3_s3|per_mps|per_m|s_per_m|c|w_per_k|j_per_k|per_mps2|per_m2|per_frac2)$"
+    r"w_per_rad3_s3|per_mps|per_m|s_per_m|c|w_per_k|j_per_k|per_k|per_mps2|per_m2|per_frac2)$"
 )
 DIMENSIONLESS = re.compile(r"_(coefficient|ratio|scale|cop|pu)$")  # pu: per unit of a base (a rated motor's P_max)
 
