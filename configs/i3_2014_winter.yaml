@@ -16,7 +16,7 @@ road_load:
   drag_coefficient: 0.29                # published
   frontal_area_m2: 2.38                 # published figure as commonly quoted
   rolling_resistance_coefficient: 0.0085  # assumed: narrow 155/70 R19 low-rolling-resistance tyres
-  air_density_kg_m3: 1.204              # assumed: dry air at 20 C, 101.325 kPa
+  # air_density_kg_m3 left out: dry air at conditions.ambient_c (1.269 kg/m^3 at 5 C; docs/model.md)
 
 wheels:
   radius_m: 0.34                        # 155/70 R19: 0.350 m unloaded; assumed 3 % deflection under load
