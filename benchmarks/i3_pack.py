@@ -24,11 +24,11 @@ import sys
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import evcli
+from evcli.inputs.drive_logs import read_drive_log
 from evcli.physics import heat
 
 REPO = Path(__file__).resolve().parents[1]
@@ -40,17 +40,12 @@ TABLE_C = (-20.0, -10.0, 0.0, 10.0, 25.0, 45.0)
 RESAMPLINGS = 400
 
 
-def column(frame: pd.DataFrame, prefix: str) -> np.ndarray:
-    names = [c for c in frame.columns if c.strip().lower().startswith(prefix.lower())]
-    return frame[names[0]].to_numpy(float)
-
-
 def drive(path: Path) -> dict:
-    """A drive's 1 s samples: time [s], discharge current [A], voltage [V], pack and ambient [C]."""
-    frame = pd.read_csv(path, sep=";", encoding="latin-1")
-    channels = {"time_s": column(frame, "time"), "current_a": -column(frame, "battery current"),
-                "voltage_v": column(frame, "battery voltage"), "pack_c": column(frame, "battery temperature"),
-                "ambient_c": column(frame, "ambient temperature")}  # fmt: skip
+    """A drive's 1 s samples, read by evsim's log reader (its current discharge positive): time
+    [s], current [A], voltage [V], pack and ambient temperatures [C]."""
+    log = read_drive_log(path)
+    names = {"current_a": "current", "voltage_v": "voltage", "pack_c": "battery_temperature", "ambient_c": "ambient"}
+    channels = {"time_s": log.time_s, **{name: log.channels[channel] for name, channel in names.items()}}
     ok = np.all([np.isfinite(v) for v in channels.values()], axis=0)
     return {name: values[ok][::10] for name, values in channels.items()}  # 10 Hz -> 1 s
 

@@ -64,3 +64,11 @@ def test_importing_evcli_does_not_import_pandas_or_numba():
     probe = "import sys, evcli; evcli.__version__; print('pandas' in sys.modules, 'numba' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True).stdout
     assert out.split() == ["False", "False"]
+
+
+def test_the_package_offers_every_name_of_the_api():
+    """evcli's lazily loaded names (``evcli._API``, kept apart so that ``import evcli`` stays
+    cheap) are api.__all__, each reachable from the package."""
+    assert sorted(evcli._API) == sorted(api.__all__)
+    for name in api.__all__:
+        assert getattr(evcli, name) is getattr(api, name)
