@@ -132,15 +132,25 @@ def test_diff_of_batches_lists_a_run_missing_on_one_side(tmp_path):
     assert "0 metrics changed" in result.output
 
 
-def test_diff_refuses_summaries_with_different_metrics(tmp_path):
+def test_diff_lists_a_metric_one_side_lacks_and_compares_the_rest(tmp_path):
+    """Results of an evsim that had one figure fewer (range_km dropped from forward) are compared
+    on the figures both have; the one-sided metric is listed, and counts as a difference (exit 1:
+    the older results want regenerating), not as bad input."""
     out = tmp_path / "run"
     assert invoke("run", REPO / "configs" / "focus.yaml", "--cycle", "ece15", "--out", out, "--quiet").exit_code == 0
     document = json.loads((out / "summary.json").read_text())
     del document["methods"]["forward"]["range_km"]
+    document["methods"]["backward"]["distance_km"] *= 1.01
     edited = tmp_path / "edited.json"
     edited.write_text(json.dumps(document))
     result = invoke("diff", out, edited)
-    assert result.exit_code == 2 and "different metrics (range_km)" in result.stderr
+    assert result.exit_code == 1, result.stderr
+    assert f"Metrics only in {out}: range_km (1 result)" in result.output
+    assert "1 metric changed, 1 beyond tolerance; 0 run(s) on one side only; 1 metric(s) on one side only" in (
+        result.output
+    )
+    report = json.loads(invoke("diff", out, edited, "--format", "json").output)
+    assert report["metrics_only_a"] == {"range_km": ["focus/ece15 (forward)"]} and report["metrics_only_b"] == {}
 
 
 @pytest.mark.parametrize(

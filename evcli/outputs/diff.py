@@ -75,6 +75,10 @@ class DiffResult:
     changes: list[Change] = field(default_factory=list)
     only_a: list[str] = field(default_factory=list)
     only_b: list[str] = field(default_factory=list)
+    # a metric one side's summaries have and the other's lack (an evsim that added or dropped a
+    # figure): metric -> the results ("run (method)") it is missing from
+    metrics_only_a: dict[str, list[str]] = field(default_factory=dict)
+    metrics_only_b: dict[str, list[str]] = field(default_factory=dict)
     provenance: dict[str, list[str]] = field(default_factory=dict)
     inputs: dict[str, list[tuple[str, object, object]]] = field(default_factory=dict)  # run -> (field, old, new)
 
@@ -84,7 +88,7 @@ class DiffResult:
 
     @property
     def failed(self) -> bool:
-        return bool(self.beyond or self.only_a or self.only_b)
+        return bool(self.beyond or self.only_a or self.only_b or self.metrics_only_a or self.metrics_only_b)
 
 
 def _json_integer(text: str) -> int | float:
@@ -265,12 +269,13 @@ def diff_results(a: ResultSet, b: ResultSet, rtol: float, atol: float, metrics: 
                 side.append(f"{key} ({method})")
                 continue
             ma, mb = ra.methods[method], rb.methods[method]
-            if set(ma) != set(mb):
-                extra = sorted(set(ma) ^ set(mb))
-                raise DiffInputError(f"{key} ({method}): the two summaries have different metrics ({', '.join(extra)})")
-            known |= set(ma)
+            for metric in ma.keys() - mb.keys():
+                result.metrics_only_a.setdefault(metric, []).append(f"{key} ({method})")
+            for metric in mb.keys() - ma.keys():
+                result.metrics_only_b.setdefault(metric, []).append(f"{key} ({method})")
+            known |= set(ma) | set(mb)
             for metric in metrics or list(ma):
-                if metric not in ma:
+                if metric not in ma or metric not in mb:
                     continue
                 old, new = ma[metric], mb[metric]
                 if old == new or (_undefined(old) and _undefined(new)):
@@ -332,13 +337,21 @@ def diff_markdown(result: DiffResult, rtol: float, atol: float) -> str:
     for label, runs in (("Only in " + result.a.source, result.only_a), ("Only in " + result.b.source, result.only_b)):
         if runs:
             lines += [f"{label}: {', '.join(runs)}", ""]
-    if not result.changes and not result.only_a and not result.only_b:
+    for source, one_sided in ((result.a.source, result.metrics_only_a), (result.b.source, result.metrics_only_b)):
+        if one_sided:
+            listed = ", ".join(f"{metric} ({len(runs)} result{'s' if len(runs) != 1 else ''})"
+                               for metric, runs in sorted(one_sided.items()))  # fmt: skip
+            lines += [f"Metrics only in {source}: {listed}", ""]
+    one_sided_metrics = len(result.metrics_only_a) + len(result.metrics_only_b)
+    if not result.changes and not result.only_a and not result.only_b and not one_sided_metrics:
         lines.append("No changes.")
     else:
         lines.append(
             f"{len(result.changes)} metric{'s' if len(result.changes) != 1 else ''} changed, "
-            f"{len(result.beyond)} beyond tolerance; {len(result.only_a) + len(result.only_b)} run(s) on one side only."
-        )
+            f"{len(result.beyond)} beyond tolerance; {len(result.only_a) + len(result.only_b)} run(s) on one side only"
+            + (f"; {one_sided_metrics} metric(s) on one side only (regenerate the older results)." if one_sided_metrics
+               else ".")
+        )  # fmt: skip
     return "\n".join(lines) + "\n"
 
 
@@ -358,6 +371,8 @@ def diff_json(result: DiffResult, rtol: float, atol: float) -> str:
                 },
                 "only_a": result.only_a,
                 "only_b": result.only_b,
+                "metrics_only_a": result.metrics_only_a,
+                "metrics_only_b": result.metrics_only_b,
                 "changes": [
                     {
                         "run": c.run,
