@@ -168,21 +168,18 @@ class Result:
             raise OutputError(f"plot {name!r}: not a figure of this run (its figures: {names})")
         return figures[file]
 
-    def figures(self, folder: str | Path) -> list[Path]:
-        """Every figure of the run written as PNG into ``folder`` (made if need be; a file of the
-        same name replaced), the PNGs ``evsim run`` writes, byte for byte; returns their paths."""
+    def figures(self, folder: str | Path, force: bool = False) -> list[Path]:
+        """Every figure of the run written as PNG into the folder ``folder``, the PNGs ``evsim
+        run`` writes, byte for byte; returns their paths. The folder appears whole, as a run's
+        does; one that exists with anything in it (figures written before included: a folder of
+        figures carries no mark that evsim wrote it) is refused unless ``force``."""
         from evcli.outputs.figures import run_figures
+        from evcli.outputs.folders import write_folder
 
         target = Path(folder)
-        try:
-            target.mkdir(parents=True, exist_ok=True)
-            paths = []
-            for name, png in run_figures(self.outcome).items():
-                (target / name).write_bytes(png)
-                paths.append(target / name)
-        except OSError as exc:
-            raise OutputError(f"{target}: cannot write the figures ({exc.strerror or exc})") from None
-        return paths
+        pngs = run_figures(self.outcome)
+        write_folder(target, pngs, force=force)
+        return [target / name for name in pngs]
 
 
 def label(spec: VehicleSpec | str | Path, method: str = "both", executor: str = DEFAULT_EXECUTOR) -> dict:

@@ -55,6 +55,12 @@ def test_a_results_figures_are_evsim_runs(tmp_path):
     assert sorted(p.name for p in written) == sorted(p.name for p in (tmp_path / "run").glob("*.png"))
     for path in written:
         assert path.read_bytes() == (tmp_path / "run" / path.name).read_bytes(), path.name
+    (tmp_path / "mine").mkdir()
+    (tmp_path / "mine" / "notes.txt").write_text("a user's file")
+    with pytest.raises(evcli.EvsimError, match="mine"):
+        result.figures(tmp_path / "mine")  # a folder evsim did not write is left as it is
+    assert (tmp_path / "mine" / "notes.txt").read_text() == "a user's file"
+    assert result.figures(tmp_path / "api", force=True) == written  # written again only when asked
     figure = result.plot("speed")
     assert _png(figure) == (tmp_path / "run" / "speed.png").read_bytes()
     with pytest.raises(evcli.EvsimError, match="plot 'nope': not a figure of this run"):
