@@ -35,10 +35,8 @@ def _isothermal_after(t, s, heat_w, time_step_s, step_ambient_k):
 @jitable
 def _lumped_after(t, s, heat_w, time_step_s, step_ambient_k):
     """The exact solution of C dT/dt = Q - G (T - T_amb) over a step, Q constant (``physics.heat``)."""
-    ambient_k = heat.ambient_of_step_k(step_ambient_k, t.ambient_k)
-    return heat.ThermalState(heat.temperature_after_k(
-        s.temperature_k, heat_w, t.conductance_w_per_k, t.heat_capacity_j_per_k, ambient_k, time_step_s
-    ))  # fmt: skip
+    return heat.state_after(s, heat_w, t.conductance_w_per_k, t.heat_capacity_j_per_k, step_ambient_k, t.ambient_k,
+                            time_step_s)  # fmt: skip
 
 
 # state_after(thermal, state, heat_w, time_step_s, step_ambient_k): the pack's state after a step

@@ -69,9 +69,9 @@ def _none_after(c, s, thermal_w, time_step_s, step_ambient_k):
 
 @jitable
 def _lumped_after(c, s, thermal_w, time_step_s, step_ambient_k):
-    ambient_k = heat.ambient_of_step_k(step_ambient_k, c.ambient_k)
-    return heat.ThermalState(heat.temperature_after_k(s.temperature_k, thermal_w + c.solar_gain_w, c.heat_loss_w_per_k,
-                                                      c.heat_capacity_j_per_k, ambient_k, time_step_s))  # fmt: skip
+    """C dT/dt = P + Q_solar - UA (T - T_amb) over a step, P held (``physics.heat``)."""
+    return heat.state_after(s, thermal_w + c.solar_gain_w, c.heat_loss_w_per_k, c.heat_capacity_j_per_k,
+                            step_ambient_k, c.ambient_k, time_step_s)  # fmt: skip
 
 
 # state_after(cabin, state, thermal_w, time_step_s, step_ambient_k): the cabin's state after a step

@@ -36,6 +36,16 @@ def ambient_of_step_k(step_ambient_k, own_ambient_k):
 
 
 @jitable
+def state_after(state, heat_w, conductance_w_per_k, heat_capacity_j_per_k, step_ambient_k, own_ambient_k,
+                time_step_s):  # fmt: skip
+    """The state after a step of a heat capacity with ``heat_w`` [W] put in, exchanging with the
+    step's outside air (the cycle's, or NaN: its own, ``own_ambient_k``): :func:`temperature_after_k`."""
+    ambient_k = ambient_of_step_k(step_ambient_k, own_ambient_k)
+    return ThermalState(temperature_after_k(state.temperature_k, heat_w, conductance_w_per_k, heat_capacity_j_per_k,
+                                            ambient_k, time_step_s))  # fmt: skip
+
+
+@jitable
 def temperature_after_k(temperature_k, heat_w, conductance_w_per_k, heat_capacity_j_per_k, ambient_k, time_step_s):
     """The temperature after a step of ``time_step_s`` with the heat ``heat_w`` put in  [K]."""
     exchanging = conductance_w_per_k > 0.0
