@@ -96,7 +96,7 @@ def summary_from_totals(t: dict[str, np.ndarray], vehicle: Vehicle, grid: CycleG
     out["battery_power_limited_s"] = t["power_capped_steps"] * dt_s
     out.update(_battery_heat(t, vehicle, out["battery_loss_kwh"], dt_s))
     out["hvac_energy_kwh"] = energy_kwh("hvac_power_w")  # the cabin's (physics.cabin), in aux_energy_kwh
-    out["cabin_start_c"], out["cabin_end_c"] = t["cabin_start_c"], t["cabin_end_c"]
+    out["cabin_start_c"], out["cabin_end_c"] = vehicle.cabin.start_k - units.ZERO_CELSIUS_K, t["cabin_end_c"]
     return out
 
 
@@ -121,14 +121,14 @@ def _battery_heat(t: dict, vehicle: Vehicle, battery_loss_kwh: np.ndarray, dt_s:
     T_start), or given to the ambient; the thermal management's electrical draw is among the
     auxiliaries. An isothermal pack gives all of its loss to the ambient  [kWh, C]."""
     to_ambient_kwh = units.j_to_kwh(t["battery_to_ambient_w"] * dt_s)
-    start_k, end_k = t["battery_start_c"] + units.ZERO_CELSIUS_K, t["battery_end_c"] + units.ZERO_CELSIUS_K
+    start_k, end_k = vehicle.battery_thermal.start_k, t["battery_end_c"] + units.ZERO_CELSIUS_K
     stored_kwh = units.j_to_kwh(battery_thermal.heat_stored_j(vehicle.battery_thermal, start_k, end_k))
     return {
         "battery_heat_to_ambient_kwh": to_ambient_kwh,
         "battery_heat_stored_kwh": stored_kwh,
         "battery_management_energy_kwh": units.j_to_kwh(t["battery_management_power_w"] * dt_s),
         "battery_management_heat_kwh": stored_kwh + to_ambient_kwh - battery_loss_kwh,
-        "battery_start_c": t["battery_start_c"],
+        "battery_start_c": start_k - units.ZERO_CELSIUS_K,
         "battery_end_c": t["battery_end_c"],
         "battery_max_c": t["battery_max_c"],
     }

@@ -62,13 +62,11 @@ class Totals(NamedTuple):
     depleted_row: float  # the row at which the SOC went below its floor (the last driven), -1: never
     depleted_distance_m: float  # distance at that row (0 if never)
     power_capped_steps: float  # steps at the eq. (15) discharge limit (within POWER_LIMIT_BAND)
-    battery_to_ambient_w: float  # the pack's heat given to the ambient
-    battery_start_c: float
+    battery_to_ambient_w: float  # the pack's heat given to the ambient (its start: the record's start_k)
     battery_end_c: float
     battery_max_c: float
     hvac_power_w: float  # the cabin's heating and cooling (part of aux_power_w)
-    cabin_start_c: float
-    cabin_end_c: float
+    cabin_end_c: float  # (its start: the record's start_k)
     battery_management_power_w: float  # the pack's heater and chiller (part of aux_power_w)
 
 
@@ -92,8 +90,8 @@ def initial_totals(row0, band_low_mps, band_high_mps):
         row0.soc_pct, row0.soc_pct, row0.speed_mps, row0.speed_mps, zero, zero + 1.0,
         error_kmh * error_kmh, np.abs(error_kmh), outside, outside, outside, outside,
         zero, zero, zero, zero, zero - 1.0, zero - 1.0, zero, zero,
-        zero, row0.battery_temperature_c, row0.battery_temperature_c, row0.battery_temperature_c,
-        zero, row0.cabin_temperature_c, row0.cabin_temperature_c, zero,
+        zero, row0.battery_temperature_c, row0.battery_temperature_c,
+        zero, row0.cabin_temperature_c, zero,
     )  # fmt: skip
 
 
@@ -154,11 +152,9 @@ def add_step(t, row, live, driving_after, step_index, band_low_mps, band_high_mp
         depleted_distance_m=select(depleted_now, row.distance_m, t.depleted_distance_m),
         power_capped_steps=t.power_capped_steps + live * capped,
         battery_to_ambient_w=t.battery_to_ambient_w + live * row.battery_heat_to_ambient_w,
-        battery_start_c=t.battery_start_c,
         battery_end_c=select(live > 0.0, row.battery_temperature_c, t.battery_end_c),
         battery_max_c=np.maximum(t.battery_max_c, select(live > 0.0, row.battery_temperature_c, t.battery_max_c)),
         hvac_power_w=t.hvac_power_w + live * row.hvac_power_w,
-        cabin_start_c=t.cabin_start_c,
         cabin_end_c=select(live > 0.0, row.cabin_temperature_c, t.cabin_end_c),
         battery_management_power_w=t.battery_management_power_w + live * row.battery_management_power_w,
     )
