@@ -252,7 +252,7 @@ def _headline(outcome: RunOutcome, methods: list[str]) -> list[str]:
     s = outcome.summary(lead)
     others = [m for m in methods if m != lead]
     beside = "".join(
-        f"; {m} {_pct_apart(outcome.summary(m)['consumption_kwh_per_100km'], s['consumption_kwh_per_100km'])}"
+        f"; {m} {_ratio_text(outcome.summary(m)['consumption_kwh_per_100km'], s['consumption_kwh_per_100km'], _apart)}"
         for m in others
     )
     wall = (
@@ -268,12 +268,6 @@ def _headline(outcome: RunOutcome, methods: list[str]) -> list[str]:
         f"**Range**: **{fmt_figure(s['range_km'], 1)} km** ({RANGE_BASIS[s['range_at_soc_floor']]}).",
         "",
     ]
-
-
-def _pct_apart(value: float, reference: float) -> str:
-    if not (math.isfinite(value) and math.isfinite(reference)) or reference == 0.0:
-        return "n/a"
-    return f"{(value / reference - 1.0) * units.PCT_PER_FRAC:+.1f} %"
 
 
 # (power_figures key, label, unit, decimals) of the report's power and current table
@@ -600,6 +594,11 @@ def is_paper_vehicle(spec) -> bool:
         return isinstance(given, int | float) and math.isclose(given, value, rel_tol=1e-9)
 
     return all(paper_value(path, value) for path, value in PAPER_TABLE_1.items())
+
+
+def _apart(ratio: float) -> str:
+    """A ratio of two figures as how far apart they are  [%]."""
+    return f"{(ratio - 1.0) * units.PCT_PER_FRAC:+.1f} %"
 
 
 def _ratio_text(numerator: float, denominator: float, text) -> str:
