@@ -910,20 +910,11 @@ class LumpedBatteryThermalSpec(SpecModel):
             )
         return self
 
-    def charge_limit_rows_pct(self) -> list[list[float]]:
-        """The charge acceptance as a row per temperature over :meth:`charge_limit_socs_pct`  [%]."""
-        if self.charge_limit_soc_pct is None:
-            return [[value, value] for value in self.charge_limit_pct]
-        return self.charge_limit_pct
-
-    def charge_limit_socs_pct(self) -> list[float]:
-        """The SOCs of :meth:`charge_limit_rows_pct`'s columns: the config's, or the whole window  [%]."""
-        return self.charge_limit_soc_pct or [0.0, 100.0]
-
     def report_text(self, conditions) -> str:
-        rows = self.charge_limit_rows_pct()
-        socs = self.charge_limit_socs_pct()
-        by_soc = "" if self.charge_limit_soc_pct is None else f" and {socs[0]:g} to {socs[-1]:g} % SOC"
+        # a value per temperature, or a row of values per temperature
+        values = [v for entry in self.charge_limit_pct for v in (entry if isinstance(entry, list) else [entry])]
+        socs = self.charge_limit_soc_pct
+        by_soc = "" if socs is None else f" and {socs[0]:g} to {socs[-1]:g} % SOC"
         managed = "".join(
             [f"; heater {self.heater_power_w:g} W below {self.heater_below_c:g} C" if self.heater_power_w > 0 else "",
              f"; chiller {self.chiller_power_w:g} W (COP {self.chiller_cop:g}) above {self.chiller_above_c:g} C"
@@ -933,7 +924,7 @@ class LumpedBatteryThermalSpec(SpecModel):
             f"lumped: {self.heat_capacity_j_per_k / 1000:g} kJ/K, {self.conductance_w_per_k:g} W/K to "
             f"{conditions.ambient_c:g} C, from {conditions.battery_start_c:g} C; resistance x "
             f"{min(self.resistance_scale):g}-{max(self.resistance_scale):g}, charge acceptance "
-            f"{min(map(min, rows)):g}-{max(map(max, rows)):g} % over "
+            f"{min(values):g}-{max(values):g} % over "
             f"{self.temperature_c[0]:g} to {self.temperature_c[-1]:g} C{by_soc}{managed}"
         )
 
