@@ -27,7 +27,7 @@ def test_the_docs_figures_are_what_the_code_draws():
     matplotlib shows here: run python docs/figures/regenerate.py and commit the PNGs."""
     drawn = _regenerate_module().doc_figures()
     committed = {name: (FIGURES / name).read_bytes() for name in drawn if (FIGURES / name).exists()}
-    assert len(drawn) == 10
+    assert len(drawn) == 10  # the eight figures of a run, the batch figure and the sweep figure
     assert stale_figures(committed, drawn) == []
 
 
